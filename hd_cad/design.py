@@ -1,0 +1,157 @@
+"""Frozen design objects: gear data, wave generator, the six tooth variables, settings.
+
+A :class:`Design` is what a design file becomes (see :mod:`hd_cad.config`). Lengths are in
+millimetres and angles in degrees at this interface (names say so); the model works in
+radians inside.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+#: Names of the six design variables, in the order the optimiser uses.
+VARIABLES: tuple[str, ...] = ("rho_a_mm", "rho_f_mm", "gamma_deg", "h_l1_mm", "h_l2_mm", "K")
+
+
+@dataclass(frozen=True)
+class GearData:
+    """Fixed gear data (model.md section 1). Lengths in mm."""
+
+    module_mm: float = 0.5
+    z_flexspline: int = 200
+    z_rigid: int = 202
+    addendum_mm: float = 0.4
+    dedendum_mm: float = 0.55
+    wall_thickness_mm: float = 0.85
+    face_width_mm: float = 15.0
+
+    @property
+    def pitch_radius_mm(self) -> float:
+        """Flexspline pitch radius r_p = m z1 / 2."""
+        return self.module_mm * self.z_flexspline / 2.0
+
+    @property
+    def rigid_pitch_radius_mm(self) -> float:
+        """Rigid-gear pitch radius m z2 / 2."""
+        return self.module_mm * self.z_rigid / 2.0
+
+    @property
+    def neutral_radius_mm(self) -> float:
+        """Neutral-line radius r_m = r_p - h_f - t/2 (mid-wall under the root)."""
+        return self.pitch_radius_mm - self.dedendum_mm - self.wall_thickness_mm / 2.0
+
+
+@dataclass(frozen=True)
+class WaveGeneratorSpec:
+    """Wave generator choice. ``deformation_coefficient`` k gives w0 = k m."""
+
+    type: str = "cosine"
+    deformation_coefficient: float = 1.0
+
+
+@dataclass(frozen=True)
+class ToothVariables:
+    """The six design variables of the DCA tooth (model.md section 2)."""
+
+    rho_a_mm: float = 0.71
+    rho_f_mm: float = 0.80
+    gamma_deg: float = 10.44
+    h_l1_mm: float = 0.01
+    h_l2_mm: float = 0.07
+    K: float = 1.18
+    K_definition: str = "slot/tooth"
+
+    def as_vector(self) -> tuple[float, ...]:
+        """The six variables in :data:`VARIABLES` order (mm, mm, deg, mm, mm, -)."""
+        return tuple(float(getattr(self, name)) for name in VARIABLES)
+
+    def with_vector(self, x) -> "ToothVariables":
+        """A copy with the six variables taken from ``x`` (VARIABLES order)."""
+        return replace(self, **{name: float(v) for name, v in zip(VARIABLES, x)})
+
+    @property
+    def gamma_rad(self) -> float:
+        return math.radians(self.gamma_deg)
+
+
+@dataclass(frozen=True)
+class ObjectiveSettings:
+    """How T and the metrics are computed (model.md section 5)."""
+
+    degree: int = 4
+    n_points: int = 50
+    #: Two branch points closer than this (mm) count as coinciding (dual-conjugate interval).
+    gap_tolerance_mm: float = 1.0e-3
+    #: Conjugate points per profile segment for the accurate solver.
+    samples_per_segment: int = 200
+    #: Conjugate points per segment in the fast objective.
+    fast_samples_per_segment: int = 60
+    #: Depth (mm) by which the tooth must cover a conjugate point at another phi to cut it.
+    cut_tolerance_mm: float = 1.0e-5
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Search bounds of the six variables; ``None`` radii bounds mean m and 1.8 m."""
+
+    rho_a_mm: tuple[float, float] | None = None
+    rho_f_mm: tuple[float, float] | None = None
+    gamma_deg: tuple[float, float] = (4.0, 16.0)
+    h_l1_mm: tuple[float, float] = (0.0, 0.08)
+    h_l2_mm: tuple[float, float] = (0.0, 0.08)
+    K: tuple[float, float] = (1.1, 1.3)
+
+    def resolved(self, module_mm: float) -> tuple[tuple[float, float], ...]:
+        """Bounds in VARIABLES order with the radii defaults filled in from the module."""
+        default_radius = (module_mm, 1.8 * module_mm)
+        out = []
+        for name in VARIABLES:
+            value = getattr(self, name)
+            out.append(tuple(default_radius if value is None else value))
+        return tuple(out)
+
+
+@dataclass(frozen=True)
+class OptimizerSettings:
+    """GA settings; the defaults are the paper's (population 100, pc 0.8, pm 0.1, 100 gens)."""
+
+    method: str = "ga"
+    population: int = 100
+    generations: int = 100
+    crossover_probability: float = 0.8
+    mutation_probability: float = 0.1
+    #: Stop when the best fitness (1/T) changed by less than this relative amount over
+    #: ``stall_generations`` generations (the paper's "fitness tolerance of 0.01").
+    fitness_tolerance: float = 0.01
+    stall_generations: int = 50
+    seed: int = 1
+    polish: bool = True
+    #: Minimum length (mm) of the common x2 domain of profiles 2 and 5; 0 disables it.
+    min_overlap_mm: float = 0.0
+    bounds: Bounds = field(default_factory=Bounds)
+
+
+@dataclass(frozen=True)
+class SensitivitySettings:
+    """Single-parameter sweep around the design's tooth and the tolerance threshold."""
+
+    threshold_T_mm: float = 0.01
+    n_steps: int = 41
+    #: Half-width of each sweep, in the variable's own unit (VARIABLES order).
+    span: tuple[float, ...] = (0.05, 0.05, 0.2, 0.004, 0.004, 0.05)
+
+
+@dataclass(frozen=True)
+class Design:
+    """A complete design: what one TOML file holds."""
+
+    gear: GearData = field(default_factory=GearData)
+    wave_generator: WaveGeneratorSpec = field(default_factory=WaveGeneratorSpec)
+    tooth: ToothVariables = field(default_factory=ToothVariables)
+    objective: ObjectiveSettings = field(default_factory=ObjectiveSettings)
+    optimizer: OptimizerSettings = field(default_factory=OptimizerSettings)
+    sensitivity: SensitivitySettings = field(default_factory=SensitivitySettings)
+
+    def with_tooth(self, tooth: ToothVariables) -> "Design":
+        return replace(self, tooth=tooth)
