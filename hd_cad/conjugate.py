@@ -97,6 +97,8 @@ def number_branches(sample: np.ndarray, segment_index: int, n_samples: int):
     Returns ``(branch, roots_per_sample)``.
     """
     counts = np.bincount(sample, minlength=n_samples)
+    if sample.size == 0:
+        return np.zeros(0, dtype=int), counts[sample]
     first = np.r_[True, sample[1:] != sample[:-1]]
     last = np.r_[sample[1:] != sample[:-1], True]
     branch = np.zeros(sample.size, dtype=int)

@@ -86,7 +86,7 @@ class ObjectiveSettings:
     #: Conjugate points per profile segment for the accurate solver.
     samples_per_segment: int = 200
     #: Conjugate points per segment in the fast objective.
-    fast_samples_per_segment: int = 60
+    fast_samples_per_segment: int = 200
     #: Depth (mm) by which the tooth must cover a conjugate point at another phi to cut it.
     cut_tolerance_mm: float = 1.0e-5
 

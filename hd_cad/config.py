@@ -1,0 +1,304 @@
+"""TOML design files: the only module that reads (and writes) them.
+
+Tables and keys map 1:1 onto the frozen dataclasses of :mod:`hd_cad.design`:
+``[gear]``, ``[wave_generator]`` and ``[tooth]`` are required with all their keys;
+``[objective]``, ``[optimizer]`` (with ``[optimizer.bounds]``) and ``[sensitivity]`` are
+optional and default to the dataclass defaults. Every problem raises
+:class:`~hd_cad.errors.DesignFileError` with a one-line message naming the file, the dotted
+key and the offending value. Whether the six tooth variables make a tooth is checked
+elsewhere (:mod:`hd_cad.profile`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tomllib
+from pathlib import Path
+from dataclasses import dataclass, fields
+from importlib.resources import files
+from importlib.resources.abc import Traversable
+from typing import Any, Callable, Mapping
+
+from .design import (
+    Bounds,
+    Design,
+    GearData,
+    ObjectiveSettings,
+    OptimizerSettings,
+    SensitivitySettings,
+    ToothVariables,
+    WaveGeneratorSpec,
+)
+from .errors import DesignFileError
+
+__all__ = [
+    "load_design",
+    "design_from_mapping",
+    "design_to_toml",
+    "default_design_path",
+    "load_default_design",
+]
+
+# ----------------------------------------------------------------------------- schema
+
+Check = tuple[Callable[[Any], bool], str]  # predicate on the converted value, rule text
+
+
+def _is_num(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_nums(n: int) -> Callable[[Any], bool]:
+    return lambda v: isinstance(v, list) and len(v) == n and all(map(_is_num, v))
+
+
+def _floats(v: list) -> tuple[float, ...]:
+    return tuple(float(x) for x in v)
+
+
+#: kind -> (type test on the raw TOML value, converter, what the type should be)
+_KINDS: dict[str, tuple[Callable[[Any], bool], Callable[[Any], Any], str]] = {
+    "float": (_is_num, float, "a finite number"),
+    "int": (_is_int, int, "an integer"),
+    "str": (lambda v: isinstance(v, str), str, "a string"),
+    "bool": (lambda v: isinstance(v, bool), bool, "a boolean (true/false)"),
+    "pair": (_is_nums(2), _floats, "an array [lo, hi] of two finite numbers"),
+    "span": (_is_nums(6), _floats, "an array of 6 finite numbers"),
+}
+
+
+def _gt(x: float) -> Check:
+    return (lambda v: v > x, f"must be > {x}")
+
+
+def _ge(x: float) -> Check:
+    return (lambda v: v >= x, f"must be >= {x}")
+
+
+def _range(lo: float, hi: float, closed: bool) -> Check:
+    if closed:
+        return (lambda v: lo <= v <= hi, f"must be in [{lo}, {hi}]")
+    return (lambda v: lo < v < hi, f"must be in ({lo}, {hi})")
+
+
+def _one_of(*options: str) -> Check:
+    return (lambda v: v in options, "must be one of " + ", ".join(map(repr, options)))
+
+
+_POS, _NONNEG, _PROB = _gt(0), _ge(0), _range(0, 1, closed=True)
+_LO_HI: Check = (lambda v: v[0] < v[1], "needs lo < hi")
+_ALL_POS: Check = (lambda v: all(x > 0 for x in v), "all entries must be > 0")
+
+
+@dataclass(frozen=True)
+class _Table:
+    cls: type
+    required: bool
+    keys: dict[str, tuple[str, Check | None]]
+    subtables: dict[str, "_Table"]
+
+
+def _table(cls: type, required: bool, sub: dict[str, _Table] | None = None, **keys) -> _Table:
+    return _Table(cls, required, keys, sub or {})
+
+
+_BOUND = ("pair", _LO_HI)
+
+_SCHEMA: dict[str, _Table] = {
+    "gear": _table(
+        GearData, True,
+        module_mm=("float", _POS),
+        z_flexspline=("int", _ge(10)),
+        z_rigid=("int", None),  # > z_flexspline: see _CROSS
+        addendum_mm=("float", _POS),
+        dedendum_mm=("float", _POS),
+        wall_thickness_mm=("float", _POS),
+        face_width_mm=("float", _POS),
+    ),
+    "wave_generator": _table(
+        WaveGeneratorSpec, True,
+        type=("str", _one_of("cosine", "elliptical")),
+        deformation_coefficient=("float", (lambda v: 0 < v <= 3, "must be in (0, 3]")),
+    ),
+    "tooth": _table(
+        ToothVariables, True,
+        rho_a_mm=("float", _POS),
+        rho_f_mm=("float", _POS),
+        gamma_deg=("float", _range(0, 45, closed=False)),
+        h_l1_mm=("float", _NONNEG),
+        h_l2_mm=("float", _NONNEG),
+        K=("float", _POS),
+        K_definition=("str", _one_of("slot/tooth", "tooth/slot")),
+    ),
+    "objective": _table(
+        ObjectiveSettings, False,
+        degree=("int", _range(1, 10, closed=True)),
+        n_points=("int", _ge(2)),
+        gap_tolerance_mm=("float", _POS),
+        samples_per_segment=("int", _ge(10)),
+        fast_samples_per_segment=("int", _ge(10)),
+        cut_tolerance_mm=("float", _NONNEG),
+    ),
+    "optimizer": _table(
+        OptimizerSettings, False,
+        {"bounds": _table(
+            Bounds, False,
+            rho_a_mm=_BOUND, rho_f_mm=_BOUND, gamma_deg=_BOUND,
+            h_l1_mm=_BOUND, h_l2_mm=_BOUND, K=_BOUND,
+        )},
+        method=("str", _one_of("ga", "de", "nsga2")),
+        population=("int", _ge(4)),
+        generations=("int", _ge(1)),
+        crossover_probability=("float", _PROB),
+        mutation_probability=("float", _PROB),
+        fitness_tolerance=("float", _NONNEG),
+        stall_generations=("int", _ge(1)),
+        seed=("int", _ge(0)),
+        polish=("bool", None),
+        min_overlap_mm=("float", _NONNEG),
+    ),
+    "sensitivity": _table(
+        SensitivitySettings, False,
+        threshold_T_mm=("float", _POS),
+        n_steps=("int", _ge(3)),
+        span=("span", _ALL_POS),
+    ),
+}
+
+#: Checks across keys of one table: (table, key, other key, predicate(value, other), rule).
+_CROSS: list[tuple[str, str, str, Callable[[Any, Any], bool], str]] = [
+    ("gear", "z_rigid", "z_flexspline", lambda v, o: v > o, "must be > gear.z_flexspline"),
+]
+
+# ----------------------------------------------------------------------------- reading
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _fail(source: str, key: str, problem: str, value: Any = ...) -> DesignFileError:
+    shown = "" if value is ... else f" = {_show(value)}"
+    return DesignFileError(f"{source}: {key}{shown}: {problem}")
+
+
+def _read_table(spec: _Table, data: Any, prefix: str, source: str) -> Any:
+    """Validate one table (recursively) and build its dataclass."""
+    if not isinstance(data, dict):
+        raise _fail(source, prefix, "must be a table", data)
+    for key, value in data.items():
+        if key not in spec.keys and key not in spec.subtables:
+            known = ", ".join([*spec.keys, *spec.subtables])
+            raise _fail(source, f"{prefix}.{key}", f"unknown key (known: {known})", value)
+    kwargs: dict[str, Any] = {}
+    for key, (kind, check) in spec.keys.items():
+        dotted = f"{prefix}.{key}"
+        if key not in data:
+            if spec.required:
+                raise _fail(source, dotted, "missing required key")
+            continue
+        value = data[key]
+        is_type, convert, type_text = _KINDS[kind]
+        if not is_type(value):
+            raise _fail(source, dotted, f"must be {type_text}", value)
+        kwargs[key] = convert(value)
+        if check is not None and not check[0](kwargs[key]):
+            raise _fail(source, dotted, check[1], value)
+    for key, sub in spec.subtables.items():
+        if key in data:
+            kwargs[key] = _read_table(sub, data[key], f"{prefix}.{key}", source)
+    return spec.cls(**kwargs)
+
+
+def design_from_mapping(data: Mapping[str, Any], source: str = "<design>") -> Design:
+    """Validate a parsed design mapping (as ``tomllib`` returns it) and build a :class:`Design`."""
+    if not isinstance(data, Mapping):
+        raise _fail(source, "<top level>", "must be a table", data)
+    for name, value in data.items():
+        if name not in _SCHEMA:
+            raise _fail(source, name, f"unknown table (known: {', '.join(_SCHEMA)})", value)
+    parts: dict[str, Any] = {}
+    for name, spec in _SCHEMA.items():
+        if name in data:
+            parts[name] = _read_table(spec, data[name], name, source)
+        elif spec.required:
+            raise _fail(source, name, "missing required table")
+    for table, key, other, ok, rule in _CROSS:
+        obj = parts[table]
+        if not ok(getattr(obj, key), getattr(obj, other)):
+            raise _fail(source, f"{table}.{key}", f"{rule} ({getattr(obj, other)!r})",
+                        getattr(obj, key))
+    return Design(**parts)
+
+
+def load_design(path: str | os.PathLike[str] | Traversable) -> Design:
+    """Read and validate a TOML design file."""
+    source = str(path)
+    entry = Path(path) if isinstance(path, (str, os.PathLike)) else path
+    try:
+        with entry.open("rb") as handle:
+            data = tomllib.load(handle)
+    except tomllib.TOMLDecodeError as exc:
+        raise DesignFileError(f"{source}: invalid TOML: {exc}") from exc
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DesignFileError(f"{source}: cannot read design file: {exc}") from exc
+    return design_from_mapping(data, source)
+
+
+def default_design_path() -> Traversable:
+    """The packaged paper-case design file (``hd_cad.templates/designs/paper_case.toml``)."""
+    return files("hd_cad.templates") / "designs" / "paper_case.toml"
+
+
+def load_default_design() -> Design:
+    """The packaged paper-case design."""
+    return load_design(default_design_path())
+
+
+# ----------------------------------------------------------------------------- writing
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)  # a JSON string with ASCII escapes is a TOML basic string
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {value!r} to TOML")
+
+
+def _write_table(spec: _Table, obj: Any, prefix: str, lines: list[str]) -> None:
+    lines.append(f"[{prefix}]")
+    for key, (kind, _) in spec.keys.items():
+        value = getattr(obj, key)
+        if value is None:  # only the radii bounds: omitted means m .. 1.8 m
+            lines.append(f"# {key} omitted: m .. 1.8 m (from the module)")
+            continue
+        if kind == "float":
+            value = float(value)
+        elif kind in ("pair", "span"):
+            value = tuple(float(v) for v in value)
+        lines.append(f"{key} = {_toml_value(value)}")
+    lines.append("")
+    for key, sub in spec.subtables.items():
+        _write_table(sub, getattr(obj, key), f"{prefix}.{key}", lines)
+
+
+def design_to_toml(design: Design) -> str:
+    """Write every table and key of ``design`` as TOML that :func:`load_design` reads back equal."""
+    lines: list[str] = ["# hd_cad design file (written by hd_cad.config.design_to_toml)", ""]
+    for name, spec in _SCHEMA.items():
+        _write_table(spec, getattr(design, name), name, lines)
+    return "\n".join(lines)

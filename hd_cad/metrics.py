@@ -1,0 +1,174 @@
+"""The paper's objective T and the polynomial-free metrics beside it (model.md section 5).
+
+Pure functions on branch point arrays (x2, y2 in mm, frame 2). Profile 2 (the convex arc's
+exit-side branch) and profile 5 (the concave arc's branch near the major axis) are compared
+on their common x2 domain.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .errors import ConjugateError
+
+
+@dataclass(frozen=True)
+class TResult:
+    """T = ||P1(x_i) - P2(x_i)||_2 and T_ave = mean |P1 - P2| (mm) on the common domain."""
+
+    T: float
+    T_ave: float
+    degree: int
+    n_points: int
+    x_lo_mm: float
+    x_hi_mm: float
+    n_fit_1: int
+    n_fit_2: int
+
+
+def common_domain(x_a: np.ndarray, x_b: np.ndarray) -> tuple[float, float]:
+    """Intersection [lo, hi] of the x ranges of two branches (lo > hi when they do not meet)."""
+    return max(float(np.min(x_a)), float(np.min(x_b))), min(float(np.max(x_a)), float(np.max(x_b)))
+
+
+def _fit(x: np.ndarray, y: np.ndarray, lo: float, hi: float, degree: int):
+    inside = (x >= lo) & (x <= hi)
+    n = int(inside.sum())
+    if n < degree + 1:
+        raise ConjugateError(
+            f"only {n} branch points in the common domain [{lo:.6g}, {hi:.6g}] mm, "
+            f"fewer than degree + 1 = {degree + 1}")
+    return np.polynomial.Polynomial.fit(x[inside], y[inside], degree, domain=[lo, hi]), n
+
+
+def paper_T(x_1, y_1, x_2, y_2, degree: int = 4, n_points: int = 50) -> TResult:
+    """The paper's T for branch 1 (profile 2) and branch 2 (profile 5) point sets.
+
+    Each branch's points inside the common x domain are fitted by a polynomial of
+    ``degree``; F = P1 - P2 is evaluated at ``n_points`` evenly spaced x_i of the domain.
+    Raises :class:`ConjugateError` when the domain is empty or a branch has too few points.
+    """
+    x_1, y_1, x_2, y_2 = (np.asarray(a, dtype=float) for a in (x_1, y_1, x_2, y_2))
+    lo, hi = common_domain(x_1, x_2)
+    if not hi > lo:
+        raise ConjugateError(
+            f"profiles 2 and 5 share no x2 domain (profile 2 spans [{x_1.min():.6g}, "
+            f"{x_1.max():.6g}] mm, profile 5 [{x_2.min():.6g}, {x_2.max():.6g}] mm)")
+    p1, n1 = _fit(x_1, y_1, lo, hi, degree)
+    p2, n2 = _fit(x_2, y_2, lo, hi, degree)
+    xi = np.linspace(lo, hi, n_points)
+    F = p1(xi) - p2(xi)
+    return TResult(T=float(np.linalg.norm(F)), T_ave=float(np.mean(np.abs(F))), degree=degree,
+                   n_points=n_points, x_lo_mm=lo, x_hi_mm=hi, n_fit_1=n1, n_fit_2=n2)
+
+
+def _sorted(x, *others):
+    order = np.argsort(x, kind="stable")
+    return (np.asarray(x)[order],) + tuple(np.asarray(o)[order] for o in others)
+
+
+def polyline_distance(px: np.ndarray, py: np.ndarray, cx: np.ndarray, cy: np.ndarray):
+    """Distance (mm) from points (px, py), shape (n,), to the polyline (cx, cy), shape (m,)."""
+    ax, ay = cx[:-1], cy[:-1]
+    dx, dy = np.diff(cx), np.diff(cy)
+    seg2 = np.maximum(dx * dx + dy * dy, 1e-300)
+    t = ((px[:, None] - ax) * dx + (py[:, None] - ay) * dy) / seg2
+    t = np.clip(t, 0.0, 1.0)
+    qx, qy = ax + t * dx - px[:, None], ay + t * dy - py[:, None]
+    return np.sqrt(qx * qx + qy * qy).min(axis=1)
+
+
+def _longest_run(mask: np.ndarray) -> tuple[int, int]:
+    """(start, stop) of the longest run of True in ``mask`` (stop exclusive); (0, 0) if none."""
+    best, start = (0, 0), None
+    for i, flag in enumerate(np.r_[mask, False]):
+        if flag and start is None:
+            start = i
+        elif not flag and start is not None:
+            if i - start > best[1] - best[0]:
+                best = (start, i)
+            start = None
+    return best
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """T with its settings, and the polynomial-free metrics of profiles 2 and 5 (mm, deg)."""
+
+    T: float
+    T_ave: float
+    degree: int
+    n_points: int
+    common_domain_lo_mm: float
+    common_domain_hi_mm: float
+    common_domain_length_mm: float
+    direct_rms_mm: float
+    direct_max_mm: float
+    normal_gap_max_mm: float
+    gap_tolerance_mm: float
+    dual_interval_x_lo_mm: float | None
+    dual_interval_x_hi_mm: float | None
+    dual_interval_length_mm: float
+    dual_phi2_deg: tuple[float | None, float | None]
+    dual_phi5_deg: tuple[float | None, float | None]
+    real_fraction_2: float
+    real_fraction_5: float
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict; ``T, T_ave, degree, n_points`` come first."""
+        d = asdict(self)
+        d["dual_phi2_deg"] = list(self.dual_phi2_deg)
+        d["dual_phi5_deg"] = list(self.dual_phi5_deg)
+        return d
+
+
+def dual_conjugate_metrics(b2: dict, b5: dict, degree: int = 4, n_points: int = 50,
+                           gap_tolerance_mm: float = 1e-3, n_dense: int = 400) -> Metrics:
+    """All metrics of profiles 2 and 5.
+
+    ``b2, b5`` hold arrays ``x, y`` (mm), ``phi`` (rad) and ``real`` (bool) of one branch.
+    The direct deviation interpolates both branches linearly at the same x (no polynomial);
+    the normal gap is the largest distance from a point of one branch in the common domain
+    to the other branch's polyline. The dual-conjugate interval is the longest stretch of
+    the common domain where the two branches lie within ``gap_tolerance_mm`` of each other
+    or are both real contact there; its length is measured along profile 5.
+    """
+    t = paper_T(b2["x"], b2["y"], b5["x"], b5["y"], degree, n_points)
+    lo, hi = t.x_lo_mm, t.x_hi_mm
+    x2, y2, phi2, real2 = _sorted(b2["x"], b2["y"], b2["phi"], b2["real"])
+    x5, y5, phi5, real5 = _sorted(b5["x"], b5["y"], b5["phi"], b5["real"])
+    xi = np.linspace(lo, hi, n_points)
+    direct = np.interp(xi, x2, y2) - np.interp(xi, x5, y5)
+    in2 = (x2 >= lo) & (x2 <= hi)
+    in5 = (x5 >= lo) & (x5 <= hi)
+    gap = max(polyline_distance(x2[in2], y2[in2], x5, y5).max(),
+              polyline_distance(x5[in5], y5[in5], x2, y2).max())
+    xd = np.linspace(lo, hi, n_dense)
+    dev = np.abs(np.interp(xd, x2, y2) - np.interp(xd, x5, y5))
+    both_real = (np.interp(xd, x2, real2.astype(float)) > 0.5) & \
+                (np.interp(xd, x5, real5.astype(float)) > 0.5)
+    a, b = _longest_run((dev <= gap_tolerance_mm) | both_real)
+    if b > a:
+        xa, xb = xd[a], xd[b - 1]
+        xs = np.linspace(xa, xb, 200)
+        length = float(np.sum(np.hypot(np.diff(xs), np.diff(np.interp(xs, x5, y5)))))
+        ph2 = tuple(sorted(math.degrees(float(np.interp(v, x2, phi2))) for v in (xa, xb)))
+        ph5 = tuple(sorted(math.degrees(float(np.interp(v, x5, phi5))) for v in (xa, xb)))
+    else:
+        xa = xb = None
+        length = 0.0
+        ph2 = ph5 = (None, None)
+    return Metrics(
+        T=t.T, T_ave=t.T_ave, degree=degree, n_points=n_points,
+        common_domain_lo_mm=lo, common_domain_hi_mm=hi, common_domain_length_mm=hi - lo,
+        direct_rms_mm=float(np.sqrt(np.mean(direct**2))),
+        direct_max_mm=float(np.max(np.abs(direct))), normal_gap_max_mm=float(gap),
+        gap_tolerance_mm=gap_tolerance_mm, dual_interval_x_lo_mm=None if xa is None else float(xa),
+        dual_interval_x_hi_mm=None if xb is None else float(xb),
+        dual_interval_length_mm=float(length),
+        dual_phi2_deg=ph2, dual_phi5_deg=ph5,
+        real_fraction_2=float(np.mean(real2)), real_fraction_5=float(np.mean(real5)),
+    )
