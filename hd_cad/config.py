@@ -15,10 +15,10 @@ import json
 import math
 import os
 import tomllib
-from pathlib import Path
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from importlib.resources import files
 from importlib.resources.abc import Traversable
+from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from .design import (

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 import tomllib
 from dataclasses import fields, replace
 from pathlib import Path
@@ -108,6 +109,21 @@ def _error(tmp_path: Path, data: dict) -> str:
 def test_paper_template_equals_defaults(paper_design):
     assert paper_design == Design()
     assert load_design(TEMPLATES / "paper_case.toml") == Design()
+
+
+def test_paper_template_documents_current_defaults():
+    """The commented-out optional keys, uncommented, still give Design() and cover every key."""
+    text = (TEMPLATES / "paper_case.toml").read_text(encoding="utf-8")
+    code = re.compile(r"^# ?(\[[\w.]+\](?:\s+#.*)?|\w+ = .*)$")
+    uncommented = "\n".join(
+        m.group(1) if (m := code.match(line)) else line for line in text.splitlines()
+    )
+    data = tomllib.loads(uncommented)
+    assert design_from_mapping(data) == Design()
+    full = _base()  # every key (the None rho bounds are left out there too)
+    for name in full:
+        assert set(data[name]) == set(full[name]), name
+    assert set(data["optimizer"]["bounds"]) == set(full["optimizer"]["bounds"])
 
 
 def test_default_design_path_is_packaged_template():
@@ -250,18 +266,16 @@ def test_unknown_key(tmp_path, dotted, value):
     assert dotted in message and str(value) in message and "unknown key" in message
 
 
-@pytest.mark.parametrize("table, value", [
-    ("optimiser", {"seed": 3}),
-    ("material", {"E_GPa": 210.0}),
-    ("title", "paper"),
+@pytest.mark.parametrize("table, value, shown", [
+    ("optimiser", {"seed": 3}, "{'seed': 3}"),
+    ("material", {"E_GPa": 210.0}, "{'E_GPa': 210.0}"),
+    ("title", "paper", "'paper'"),
 ])
-def test_unknown_table(tmp_path, table, value):
+def test_unknown_table(tmp_path, table, value, shown):
     data = _base()
     data[table] = value
     message = _error(tmp_path, data)
-    assert table in message and "unknown table" in message
-    assert (str(value["seed"] if table == "optimiser" else value)
-            if not isinstance(value, dict) or "seed" in value else "210.0") in message
+    assert table in message and shown in message and "unknown table" in message
 
 
 WRONG_TYPE = [

@@ -1,0 +1,137 @@
+"""Single-parameter sensitivity study and the tolerance table (model.md section 6).
+
+Each of the six variables is swept around a centre design with the other five fixed; T is
+the fast objective (same discretisation as the accurate solver). The tolerance range of a
+variable is the interval around its centre value where T stays below the threshold, with
+its ends located by root finding between sweep points.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .design import VARIABLES, Design, ToothVariables
+from .objective import OK, FastObjective
+
+#: The paper's second table: the suggested range of each variable for T < 0.01 mm.
+PAPER_TOLERANCES: dict[str, tuple[float, float]] = {
+    "gamma_deg": (10.43, 10.45),
+    "h_l1_mm": (0.0098, 0.0102),
+    "h_l2_mm": (0.0698, 0.0702),
+    "rho_a_mm": (0.70, 0.72),
+    "rho_f_mm": (0.79, 0.81),
+    "K": (1.18, 1.20),
+}
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """T (mm; NaN where the varied design is not a tooth or has no T) against one variable.
+
+    ``lower, upper``: the tolerance range (variable's unit), ``None`` when T at the centre is
+    not below the threshold; ``*_open`` when the range reaches the sweep's end (the true
+    end lies further out). ``slope_per_unit``: |dT/dx| at the centre (mm per unit), the
+    secant over one sweep step each side (NaN if a neighbour has no T).
+    """
+
+    name: str
+    center: float
+    values: tuple[float, ...]
+    T: tuple[float, ...]
+    lower: float | None
+    upper: float | None
+    lower_open: bool
+    upper_open: bool
+    slope_per_unit: float
+
+
+@dataclass(frozen=True)
+class SensitivityResult:
+    """The six sweeps, the threshold they were read at and the centre's T (mm)."""
+
+    threshold_T_mm: float
+    T_center: float
+    sweeps: tuple[Sweep, ...]
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def table(self) -> list[dict]:
+        """Tolerance table rows: this model's range beside the paper's."""
+        rows = []
+        for s in self.sweeps:
+            paper = PAPER_TOLERANCES.get(s.name)
+            rows.append(dict(
+                parameter=s.name, center=s.center, lower=s.lower, upper=s.upper,
+                minus=None if s.lower is None else s.center - s.lower,
+                plus=None if s.upper is None else s.upper - s.center,
+                lower_open=s.lower_open, upper_open=s.upper_open,
+                slope_mm_per_unit=s.slope_per_unit,
+                paper_lower=paper[0] if paper else None, paper_upper=paper[1] if paper else None))
+        return rows
+
+
+def _edge(f, a: float, b: float) -> float:
+    """Where f = T - threshold changes sign between a and b (bisection-safe brentq)."""
+    return float(brentq(f, a, b, xtol=1e-12, rtol=1e-12))
+
+
+def sweep_variable(objective: FastObjective, x0: np.ndarray, i: int, span: float,
+                   n_steps: int, threshold: float) -> Sweep:
+    """Sweep variable ``i`` over x0[i] ± span with ``n_steps`` points and read its range."""
+    values = x0[i] + np.linspace(-span, span, n_steps)
+    X = np.repeat(x0[None, :], n_steps, axis=0)
+    X[:, i] = values
+    ev = objective.evaluate(X)
+    T = np.where(ev.status == OK, ev.T, np.nan)
+
+    def T_at(v: float) -> float:
+        x = x0.copy()
+        x[i] = v
+        e = objective.evaluate(x[None, :])
+        return float(e.T[0]) if e.status[0] == OK else np.inf
+
+    def excess(v: float) -> float:
+        return T_at(v) - threshold
+
+    c = n_steps // 2
+    # Secant over one sweep step each side: T jumps by tiny amounts where a branch point
+    # enters the common domain, so a much smaller step would measure those jumps.
+    slope = abs(T[c + 1] - T[c - 1]) / (values[c + 1] - values[c - 1])
+    t0 = T_at(x0[i])
+    lower = upper = None
+    lower_open = upper_open = False
+    if t0 < threshold:
+        below = np.nan_to_num(T, nan=np.inf) < threshold
+        j = c
+        while j - 1 >= 0 and below[j - 1]:
+            j -= 1
+        lower_open = j == 0
+        lower = float(values[0]) if lower_open else _edge(excess, values[j - 1], x0[i] if j == c else values[j])
+        j = c
+        while j + 1 < n_steps and below[j + 1]:
+            j += 1
+        upper_open = j == n_steps - 1
+        upper = float(values[-1]) if upper_open else _edge(excess, x0[i] if j == c else values[j], values[j + 1])
+    return Sweep(name=VARIABLES[i], center=float(x0[i]), values=tuple(map(float, values)),
+                 T=tuple(map(float, T)), lower=lower, upper=upper, lower_open=lower_open,
+                 upper_open=upper_open, slope_per_unit=float(slope))
+
+
+def sensitivity(design: Design, center: ToothVariables | None = None,
+                objective: FastObjective | None = None) -> SensitivityResult:
+    """The six single-parameter sweeps around ``center`` (default: the design's tooth)."""
+    settings = design.sensitivity
+    tooth = center or design.tooth
+    objective = objective or FastObjective(design.with_tooth(tooth))
+    x0 = np.array(tooth.as_vector(), dtype=float)
+    n_steps = settings.n_steps + (1 - settings.n_steps % 2)      # odd: the centre is a step
+    sweeps = tuple(sweep_variable(objective, x0, i, settings.span[i], n_steps,
+                                  settings.threshold_T_mm) for i in range(len(VARIABLES)))
+    e = objective.evaluate(x0[None, :])
+    return SensitivityResult(threshold_T_mm=settings.threshold_T_mm,
+                             T_center=float(e.T[0]) if e.status[0] == OK else float("nan"),
+                             sweeps=sweeps)
