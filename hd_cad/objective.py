@@ -13,10 +13,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.polynomial import legendre
 
 from .design import Design
-from .kinematics import flank_matrix, meshing, meshing_d_phi, pose_matrix, poses, to_frame2
+from .kinematics import flank_matrix, meshing, meshing_d_phi, pose_matrix, poses
 from .profile import derive, feasible_mask, sample_segment, violations
 from .wave import make_wave_generator
 
@@ -54,7 +53,7 @@ class FastObjective:
     """
 
     def __init__(self, design: Design, n_phi: int = 181, n_samples: int | None = None,
-                 newton_steps: int = 2, min_overlap_mm: float | None = None):
+                 newton_steps: int = 1, min_overlap_mm: float | None = None):
         self.gear = design.gear
         self.wave = make_wave_generator(design.gear, design.wave_generator)
         self.K_definition = design.tooth.K_definition
@@ -69,13 +68,39 @@ class FastObjective:
         self.grid = np.linspace(-math.pi / 2.0, math.pi / 2.0, n_phi)
         self.Phi = pose_matrix(poses(self.gear, self.wave, self.grid))          # (n_phi, 3)
         t_eval = np.linspace(-1.0, 1.0, self.n_points)
-        self.V_eval = legendre.legvander(t_eval, self.degree)                    # (n_points, d+1)
+        self.V_eval = _legendre_basis(t_eval, self.degree)                       # (n_points, d+1)
 
     def __call__(self, X) -> np.ndarray:
         """Penalised T (mm) for X of shape (P, 6) → (P,), or (6,) → float."""
         X = np.asarray(X, dtype=float)
         out = self.evaluate(np.atleast_2d(X)).objective
         return float(out[0]) if X.ndim == 1 else out
+
+    def _scan(self, S: np.ndarray, h: int, block: int = 512):
+        """Bracket profile 2 (last sign change of columns < h) and 5 (first, columns >= h).
+
+        ``S`` is the (3, M) flank matrix. Done in column blocks so that f on the
+        (n_phi, block) grid stays in cache. Returns the scan index k of each bracket
+        [grid[k], grid[k+1]], whether a sign change exists, and f at both ends, all (M,).
+        """
+        M = S.shape[1]
+        k = np.empty(M, dtype=np.intp)
+        found = np.empty(M, dtype=bool)
+        f_lo = np.empty(M)
+        f_hi = np.empty(M)
+        last_row = self.grid.size - 2
+        for a in range(0, M, block):
+            b = min(M, a + block)
+            F = self.Phi @ S[:, a:b]
+            pos = F >= 0.0
+            change = pos[1:] ^ pos[:-1]
+            col = np.arange(a, b)
+            kb = np.where(col < h, last_row - np.argmax(change[::-1], axis=0),
+                          np.argmax(change, axis=0))
+            j = np.arange(b - a)
+            k[a:b], found[a:b] = kb, change[kb, j]
+            f_lo[a:b], f_hi[a:b] = F[kb, j], F[kb + 1, j]
+        return k, found, f_lo, f_hi
 
     def branches(self, X: np.ndarray):
         """Profiles 2 and 5 of a population: ``x2, y2, valid`` each (P, 2n), AB then CD;
@@ -85,33 +110,36 @@ class FastObjective:
                    X[:, 4:5], X[:, 5:6], self.K_definition)
         ab = sample_segment(g, "AB", self.u)
         cd = sample_segment(g, "CD", self.u)
-        x1, y1 = np.hstack([ab.x, cd.x]), np.hstack([ab.y, cd.y])
-        tx, ty = np.hstack([ab.tx, cd.tx]), np.hstack([ab.ty, cd.ty])
-        P, m = x1.shape
-        F = self.Phi @ flank_matrix(x1, y1, tx, ty)                              # (n_phi, P*2n)
-        pos = F >= 0.0
-        change = pos[1:] != pos[:-1]
-        found = change.any(axis=0)
-        first = np.argmax(change, axis=0)
-        last = change.shape[0] - 1 - np.argmax(change[::-1], axis=0)
-        is_ab = np.tile(np.arange(m) < self.n, P)
-        k = np.where(is_ab, last, first)
-        cols = np.arange(k.size)
-        lo, hi = self.grid[k].reshape(P, m), self.grid[k + 1].reshape(P, m)
-        f_lo, f_hi = F[k, cols].reshape(P, m), F[k + 1, cols].reshape(P, m)
-        found = found.reshape(P, m)
+        P, n = ab.x.shape
+        h = P * n
+        # Columns segment-major: every design's AB samples, then every design's CD samples.
+        x1, y1, tx, ty = (np.concatenate([getattr(ab, a).ravel(), getattr(cd, a).ravel()])
+                          for a in ("x", "y", "tx", "ty"))
+        k, found, f_lo, f_hi = self._scan(flank_matrix(x1, y1, tx, ty), h)
+        lo, hi = self.grid[k], self.grid[k + 1]
         with np.errstate(divide="ignore", invalid="ignore"):
             phi = np.where(found, lo - f_lo * (hi - lo) / (f_hi - f_lo), 0.0)
-            # The points are placed with the poses of the last Newton iterate: the final step
-            # is below 1e-9 rad there, which moves a point by under 1e-9 mm.
-            for _ in range(self.newton_steps):
+            for i in range(self.newton_steps):
                 p = poses(self.gear, self.wave, phi)
                 step = meshing(p, x1, y1, tx, ty) / meshing_d_phi(p, x1, y1, tx, ty)
-                phi = np.clip(phi - np.where(np.isfinite(step), step, 0.0), lo, hi)
-        x2, y2 = to_frame2(p, x1, y1)
+                new = np.clip(phi - np.where(np.isfinite(step), step, 0.0), lo, hi)
+                if i < self.newton_steps - 1:
+                    phi = new
+        # Place each point at the poses of the last iterate and move it to the last Newton
+        # value to first order: d(x2, y2)/dphi = R(psi) (psi' (y1, -x1) + (u, v)). The step
+        # is ~1e-5 rad after regula falsi on a 1-degree scan, so the error is ~1e-10 mm.
+        dphi = new - phi
+        c, s = np.cos(p.psi), np.sin(p.psi)
+        ax, ay = p.psi_d * y1 + p.u, -p.psi_d * x1 + p.v
+        x2 = c * x1 + s * y1 + p.rho * np.sin(p.beta) + (c * ax + s * ay) * dphi
+        y2 = -s * x1 + c * y1 + p.rho * np.cos(p.beta) + (-s * ax + c * ay) * dphi
         tooth_ok = np.ravel(feasible_mask(g))
-        valid = found & tooth_ok[:, None]
-        return x2, y2, valid, g, tooth_ok
+
+        def per_design(a):                      # (2h,) segment-major -> (P, 2n)
+            return a.reshape(2, P, n).transpose(1, 0, 2).reshape(P, 2 * n)
+
+        valid = per_design(found) & tooth_ok[:, None]
+        return per_design(x2), per_design(y2), valid, g, tooth_ok
 
     def evaluate(self, X: np.ndarray, with_dual_gap: bool = False) -> FastEvaluation:
         """Everything the optimisers need about a population X of shape (P, 6)."""
@@ -127,23 +155,24 @@ class FastObjective:
         overlap = np.where(meet, hi - lo, 0.0)
         span = np.where(meet, hi - lo, 1.0)
         mid = np.where(meet, 0.5 * (np.where(meet, hi, 0.0) + np.where(meet, lo, 0.0)), 0.0)
-        count = valid.sum(1)
-        y_ref = np.where(valid, y2, 0.0).sum(1) / np.maximum(count, 1)       # offset for the fits
+        y_ref = np.where(valid, y2, 0.0).sum(1) / np.maximum(valid.sum(1), 1)  # fit offset
 
-        def fit(x, y, v):
-            t = (x - mid[:, None]) * (2.0 / span[:, None])
-            w = (v & (t >= -1.0 - 1e-12) & (t <= 1.0 + 1e-12)).astype(float)
-            V = legendre.legvander(np.where(w > 0, t, 0.0), d)                 # (P, n, d+1)
-            A = np.einsum("pni,pnj->pij", V * w[..., None], V)
-            b = np.einsum("pni,pn->pi", V * w[..., None], np.where(w > 0, y - y_ref[:, None], 0.0))
-            count = w.sum(1)
-            good = count >= d + 1
-            A[~good] = np.eye(d + 1)
-            b[~good] = 0.0
-            return np.linalg.solve(A, b[..., None])[..., 0], good
-
-        c1, good1 = fit(xa, ya, va)
-        c2, good2 = fit(xb, yb, vb)
+        # Both profiles fitted in one batch (rows: P designs of profile 2, then of profile 5),
+        # in the Legendre basis on the common domain scaled to [-1, 1].
+        xs, ys, vs = np.vstack([xa, xb]), np.vstack([ya, yb]), np.vstack([va, vb])
+        mid2, span2, ref2 = np.tile(mid, 2)[:, None], np.tile(span, 2)[:, None], np.tile(y_ref, 2)[:, None]
+        t = (xs - mid2) * (2.0 / span2)
+        inside = vs & (t >= -1.0 - 1e-12) & (t <= 1.0 + 1e-12)
+        w = inside.astype(float)
+        V = _legendre_basis(np.where(inside, t, 0.0), d)                      # (2P, n, d+1)
+        Vw = V * w[..., None]
+        A = np.einsum("pni,pnj->pij", Vw, V)
+        rhs = np.einsum("pni,pn->pi", Vw, np.where(inside, ys - ref2, 0.0))
+        good = w.sum(1) >= d + 1
+        A[~good] = np.eye(d + 1)
+        rhs[~good] = 0.0
+        coef = np.linalg.solve(A, rhs[..., None])[..., 0]
+        c1, c2, good1, good2 = coef[:P], coef[P:], good[:P], good[P:]
         Fi = (c1 - c2) @ self.V_eval.T                                            # (P, n_points)
         ok = tooth_ok & meet & good1 & good2
         T = np.where(ok, np.linalg.norm(Fi, axis=1), np.nan)
@@ -166,6 +195,17 @@ class FastObjective:
                                            yb[i][vb[i]], lo[i], hi[i], self.gap_tolerance_mm)
         return FastEvaluation(objective=objective, T=T, T_ave=T_ave, overlap_mm=overlap,
                               dual_gap_mm=dual, status=status)
+
+
+def _legendre_basis(t: np.ndarray, degree: int) -> np.ndarray:
+    """Legendre polynomials P_0..P_degree at t (any shape) by recurrence: shape t.shape + (d+1,)."""
+    out = np.empty(t.shape + (degree + 1,))
+    out[..., 0] = 1.0
+    if degree >= 1:
+        out[..., 1] = t
+    for k in range(1, degree):
+        out[..., k + 1] = ((2 * k + 1) * t * out[..., k] - k * out[..., k - 1]) / (k + 1)
+    return out
 
 
 def _dual_gap_length(xa, ya, xb, yb, lo, hi, tol, n_dense: int = 400) -> float:

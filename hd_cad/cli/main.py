@@ -1,0 +1,213 @@
+"""The ``hd-cad`` command line: a thin layer over :mod:`hd_cad.api`.
+
+Exit codes: 0 success, 2 bad input (one-line message, no traceback), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import replace
+from typing import Sequence
+
+from .. import __version__
+from ..errors import HdCadError
+
+
+def _int_at_least(low: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}, got {value}")
+        return value
+    return parse
+
+
+def _non_negative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return value
+
+
+def _add_design(p: argparse.ArgumentParser, optional: bool = False) -> None:
+    if optional:
+        p.add_argument("design", nargs="?", default=None,
+                       help="design TOML file (default: the built-in paper design)")
+    else:
+        p.add_argument("design", help="design TOML file")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+
+
+def _add_optimizer(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--method", choices=("ga", "de", "nsga2"), help="default: the design's")
+    p.add_argument("--seed", type=_int_at_least(0), help="random seed (default: the design's)")
+    p.add_argument("--workers", type=_int_at_least(1), default=1,
+                   help="evaluate populations on N processes")
+    p.add_argument("--dask", metavar="ADDRESS", help="evaluate on the Dask scheduler at ADDRESS")
+    p.add_argument("--population", type=_int_at_least(4), help="override the population size")
+    p.add_argument("--generations", type=_int_at_least(1), help="override the generation limit")
+    p.add_argument("--min-overlap", type=_non_negative_float, metavar="MM",
+                   help="minimum common x2 domain of profiles 2 and 5 (mm)")
+    p.add_argument("--no-polish", action="store_true", help="skip the local polish")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar (default: when stderr is a terminal)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="hd-cad", description="Design double-circular-arc harmonic drive gears.")
+    parser.add_argument("--version", action="version", version=f"hd-cad {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    p = sub.add_parser("conjugate", help="conjugate rigid-gear profile, branches and metrics")
+    _add_design(p)
+    p = sub.add_parser("optimize", help="optimise the six tooth variables")
+    _add_design(p)
+    _add_optimizer(p)
+    p = sub.add_parser("sensitivity", help="single-parameter sweeps and the tolerance table")
+    _add_design(p)
+    p = sub.add_parser("run", help="the main job: evaluate, optimise, sensitivity, report")
+    _add_design(p, optional=True)
+    _add_optimizer(p)
+    return parser
+
+
+def _load(path: str | None):
+    from ..config import load_default_design, load_design
+    return load_default_design() if path is None else load_design(path)
+
+
+def _with_overrides(design, args):
+    opt = design.optimizer
+    changes = {k: v for k, v in dict(population=args.population, generations=args.generations,
+                                     min_overlap_mm=args.min_overlap).items() if v is not None}
+    if args.no_polish:
+        changes["polish"] = False
+    return replace(design, optimizer=replace(opt, **changes)) if changes else design
+
+
+def _optimize(design, args):
+    from ..optimize import optimize
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    return optimize(design, method=args.method, seed=args.seed, workers=args.workers,
+                    dask_address=args.dask, progress=progress)
+
+
+def _say(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
+
+
+def cmd_conjugate(args) -> int:
+    from .. import api
+    from .output import staged_output
+    from .writers import write_design_outputs
+    design = _load(args.design)
+    api.profile(design)
+    with staged_output(args.out) as stage:
+        points = api.conjugate(design)
+        m = api.metrics(design, points)
+        write_design_outputs(stage, design, points, m)
+    print(f"T = {m.T:.4e} mm, T_ave = {m.T_ave:.4e} mm (degree {m.degree}, n = {m.n_points}); "
+          f"wrote {args.out}/conjugate.csv, metrics.json, conjugate.png, profile.png")
+    return 0
+
+
+def cmd_optimize(args) -> int:
+    from .. import api
+    from .output import staged_output
+    from .writers import write_optimum_outputs
+    design = _with_overrides(_load(args.design), args)
+    with staged_output(args.out) as stage:
+        result = _optimize(design, args)
+        best = api.optimized_design(design, result)
+        m = _metrics_or_none(best)
+        write_optimum_outputs(stage, design, best, result, m)
+    print(f"{result.method}: T = {result.fun:.4e} mm after {result.nfev} evaluations in "
+          f"{result.wall_s:.1f} s ({result.message}); wrote {args.out}/optimum.json, optimum.toml")
+    return 0
+
+
+def _metrics_or_none(design):
+    from .. import api
+    try:
+        return api.metrics(design)
+    except HdCadError:
+        return None
+
+
+def cmd_sensitivity(args) -> int:
+    from ..sensitivity import sensitivity
+    from .output import staged_output
+    from .writers import write_sensitivity_outputs
+    design = _load(args.design)
+    from .. import api
+    api.profile(design)
+    with staged_output(args.out) as stage:
+        sens = sensitivity(design)
+        write_sensitivity_outputs(stage, sens)
+    print(f"T at the centre {sens.T_center:.4e} mm; wrote {args.out}/sensitivity.csv, "
+          f"sensitivity.json, tolerance_table.csv, sensitivity.png")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from .. import api
+    from ..report import run_report
+    from ..sensitivity import sensitivity
+    from .output import staged_output
+    from .writers import (write_design_outputs, write_optimum_outputs,
+                          write_sensitivity_outputs)
+    design = _with_overrides(_load(args.design), args)
+    api.profile(design)
+    with staged_output(args.out) as stage:
+        _say("hd-cad run: 1/3 conjugate profile of the design's tooth")
+        points = api.conjugate(design)
+        m = api.metrics(design, points)
+        write_design_outputs(stage, design, points, m, prefix="design/")
+        _say(f"hd-cad run: 2/3 optimising ({args.method or design.optimizer.method})")
+        result = _optimize(design, args)
+        best = api.optimized_design(design, result)
+        best_points = api.conjugate(best)
+        best_m = api.metrics(best, best_points)
+        write_optimum_outputs(stage, design, best, result, best_m, prefix="optimum/")
+        write_design_outputs(stage, best, best_points, best_m, prefix="optimum/")
+        _say("hd-cad run: 3/3 sensitivity study at the optimum")
+        sens = sensitivity(best)
+        write_sensitivity_outputs(stage, sens, prefix="sensitivity/")
+        stage.write_text("report.md", run_report(design, points, m, result, best, best_points,
+                                                 best_m, sens))
+    print(f"design tooth: T = {m.T:.4e} mm; optimum: T = {best_m.T:.4e} mm "
+          f"({result.method}, {result.nfev} evaluations, {result.wall_s:.1f} s); "
+          f"report: {args.out}/report.md")
+    return 0
+
+
+COMMANDS = {"conjugate": cmd_conjugate, "optimize": cmd_optimize,
+            "sensitivity": cmd_sensitivity, "run": cmd_run}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI with ``argv`` (default: sys.argv[1:]) and return the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:              # argparse: usage errors exit 2, --help exits 0
+        return int(exc.code or 0)
+    try:
+        return COMMANDS[args.command](args)
+    except HdCadError as err:
+        print(f"hd-cad {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"hd-cad {args.command}: interrupted; no output written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":             # pragma: no cover
+    sys.exit(main())

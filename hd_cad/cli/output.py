@@ -1,0 +1,86 @@
+"""Writing a command's outputs whole or not at all.
+
+Files are written into a hidden staging folder beside the output folder and moved into it
+only when the command has succeeded; on any error the staging folder is removed and the
+output folder is left as it was.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import shutil
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+from ..errors import OutputError
+
+
+class Staging:
+    """A staging folder: write files by name, they land in the output folder on success."""
+
+    def __init__(self, root: Path):
+        self.root = root
+        self.names: list[str] = []
+
+    def path(self, name: str) -> Path:
+        """Where to write ``name`` (a relative path; subfolders are created)."""
+        p = self.root / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        if name not in self.names:
+            self.names.append(name)
+        return p
+
+    def write_text(self, name: str, text: str) -> None:
+        self.path(name).write_text(text, encoding="utf-8")
+
+    def write_json(self, name: str, data) -> None:
+        self.write_text(name, json.dumps(data, indent=2, allow_nan=False) + "\n")
+
+    def write_csv(self, name: str, header: list[str], rows) -> None:
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(header)
+        w.writerows(rows)
+        self.write_text(name, buf.getvalue())
+
+    def save_figure(self, name: str, fig, dpi: int = 150) -> None:
+        fig.savefig(self.path(name), dpi=dpi)
+
+
+def _check_out_dir(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"--out {str(out)!r} exists and is not a folder")
+    parent = out if out.exists() else next((p for p in out.parents if p.exists()), Path("."))
+    if not parent.is_dir():
+        raise OutputError(f"--out {str(out)!r}: {str(parent)!r} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"--out {str(out)!r}: cannot write in {str(parent)!r}")
+
+
+@contextmanager
+def staged_output(out_dir) -> Iterator[Staging]:
+    """Stage the outputs of one command for ``out_dir``; commit them only on success."""
+    out = Path(out_dir)
+    _check_out_dir(out)
+    created = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".hd-cad-staging-", dir=out))
+    except OSError as err:
+        raise OutputError(f"--out {str(out)!r}: {err.strerror or err}") from err
+    try:
+        stage = Staging(tmp)
+        yield stage
+        for name in stage.names:
+            target = out / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(tmp / name, target)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if created and out.is_dir() and not any(out.iterdir()):
+            out.rmdir()
