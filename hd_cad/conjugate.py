@@ -10,7 +10,7 @@ at another phi).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -30,7 +30,10 @@ class ConjugatePoints:
     ``branch`` 1..6 (0 for a third or later root of one s, which has no paper number),
     ``segment`` index into SEGMENTS, ``s_mm`` arc length from A, ``phi_rad`` the root,
     ``x2_mm, y2_mm`` the point in frame 2, ``real`` True for real contact,
-    ``cut_depth_mm`` the deepest the tooth covers the point at any other phi.
+    ``cut_depth_mm`` the deepest the tooth covers the point at any other phi,
+    ``roots_per_s`` how many roots the point's flank sample has. ``flank_segment``,
+    ``flank_s_mm`` and ``flank_roots`` (shape (3 n,)) give the root count of every flank
+    sample, including those with no root (a part of the flank that never meshes).
     """
 
     branch: np.ndarray
@@ -42,12 +45,18 @@ class ConjugatePoints:
     real: np.ndarray
     cut_depth_mm: np.ndarray
     roots_per_s: np.ndarray
+    flank_segment: np.ndarray
+    flank_s_mm: np.ndarray
+    flank_roots: np.ndarray
+
+    _PER_POINT = ("branch", "segment", "s_mm", "phi_rad", "x2_mm", "y2_mm", "real",
+                  "cut_depth_mm", "roots_per_s")
 
     def select(self, branch: int) -> "ConjugatePoints":
-        """Points of one branch, ordered by s."""
+        """Points of one branch, ordered by s (the flank arrays are kept whole)."""
         idx = np.flatnonzero(self.branch == branch)
         idx = idx[np.argsort(self.s_mm[idx], kind="stable")]
-        return ConjugatePoints(*(getattr(self, f)[idx] for f in self.__dataclass_fields__))
+        return replace(self, **{f: getattr(self, f)[idx] for f in self._PER_POINT})
 
     def __len__(self) -> int:
         return int(self.branch.size)
@@ -138,7 +147,7 @@ def solve(design: Design, samples_per_segment: int | None = None, n_scan: int = 
     wave = make_wave_generator(gear, design.wave_generator)
     n = samples_per_segment or design.objective.samples_per_segment
     u = np.linspace(0.0, 1.0, n)
-    parts = []
+    parts, flank = [], []
     for j, seg in enumerate(SEGMENTS):
         f = sample_segment(g, seg, u)
         k, phi = find_roots(gear, wave, f.x, f.y, f.tx, f.ty, n_scan=n_scan)
@@ -146,9 +155,12 @@ def solve(design: Design, samples_per_segment: int | None = None, n_scan: int = 
         p = poses(gear, wave, phi)
         x2, y2 = to_frame2(p, f.x[k], f.y[k])
         parts.append((branch, np.full(k.size, j), f.s[k], phi, x2, y2, counts))
-    cat = [np.concatenate(c) for c in zip(*parts)]
-    branch, segment, s, phi, x2, y2, counts = cat
+        flank.append((np.full(n, j), f.s, np.bincount(k, minlength=n)))
+    branch, segment, s, phi, x2, y2, counts = (np.concatenate(c) for c in zip(*parts))
+    flank_segment, flank_s, flank_roots = (np.concatenate(c) for c in zip(*flank))
     depth = cut_depth(gear, wave, g, x2, y2, phi, n_phi=n_phi_classify)
     real = depth <= design.objective.cut_tolerance_mm
     return ConjugatePoints(branch=branch, segment=segment, s_mm=s, phi_rad=phi, x2_mm=x2,
-                           y2_mm=y2, real=real, cut_depth_mm=depth, roots_per_s=counts)
+                           y2_mm=y2, real=real, cut_depth_mm=depth, roots_per_s=counts,
+                           flank_segment=flank_segment, flank_s_mm=flank_s,
+                           flank_roots=flank_roots)

@@ -61,15 +61,17 @@ def plot_profile(geometry: "ToothGeometry", design: "Design") -> "Figure":
     """The DCA tooth in its frame X1O1Y1 (mm): both flanks, the right flank's segments AB, BC
     and CD coloured, points A-D, the arc centres, the tip/pitch/root/bore lines and a box of
     derived values (lengths in mm, angles in deg)."""
+    from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
     from .profile import SEGMENTS, outline, sample_segment
 
     g = geometry
-    fig = _new_figure(11.5, 7.5)
-    gs = fig.add_gridspec(1, 2, width_ratios=[3.4, 1.0])
-    ax = fig.add_subplot(gs[0, 0])
-    side = fig.add_subplot(gs[0, 1])
+    # Fixed layout: an equal-aspect axes beside a column for the value box and the legend
+    # (constrained layout does not place text beside an equal-aspect axes reliably).
+    fig = Figure(figsize=(12.0, 7.5), dpi=150)
+    ax = fig.add_axes((0.065, 0.075, 0.69, 0.83))
+    side = fig.add_axes((0.775, 0.075, 0.215, 0.83))
     side.set_axis_off()
     hp = _f(g.half_pitch)
 
@@ -136,7 +138,7 @@ def plot_profile(geometry: "ToothGeometry", design: "Design") -> "Figure":
         f"$l_3$ = {_f(g.l3):.5f} mm",
         f"K = {t.K:g} ({t.K_definition})",
     ])
-    side.text(0.0, 1.0, text, transform=side.transAxes, ha="left", va="top", fontsize=10,
+    side.text(0.0, 0.98, text, transform=side.transAxes, ha="left", va="top", fontsize=10,
               linespacing=1.5, bbox=dict(boxstyle="round", fc="white", ec="0.6"))
 
     gear = design.gear
@@ -155,7 +157,7 @@ def plot_profile(geometry: "ToothGeometry", design: "Design") -> "Figure":
     handles, labels = ax.get_legend_handles_labels()
     handles.append(Line2D([], [], color="0.3", lw=1.2, ls=(0, (4, 2)), alpha=0.6))
     labels.append("left flank (mirror image)")
-    side.legend(handles, labels, loc="lower left", fontsize=9, framealpha=0.95,
+    side.legend(handles, labels, loc="lower left", fontsize=8.5, framealpha=0.95,
                 borderaxespad=0.0)
     return fig
 
@@ -486,11 +488,3 @@ def plot_sensitivity(result: "SensitivityResult") -> "Figure":
     fig.suptitle(f"Single-parameter sensitivity of T around the centre design "
                  f"(T at centre = {result.T_center:.4g} mm, threshold {thr:g} mm)", fontsize=12)
     return fig
-
-
-def _plain(name: str) -> str:
-    """Variable name without its unit suffix (rho_a_mm -> rho_a)."""
-    for suffix in ("_mm", "_deg"):
-        if name.endswith(suffix):
-            return name[: -len(suffix)]
-    return name

@@ -121,6 +121,8 @@ def violations(g: ToothGeometry) -> dict[str, np.ndarray]:
     Keys name the condition. Margins are dimensionless for the arcsines and mm otherwise.
     """
     return {
+        "convex radius rho_a > 0": np.asarray(g.rho_a, dtype=float),
+        "concave radius rho_f > 0": np.asarray(g.rho_f, dtype=float),
         "convex arcsine argument (h_a + X_a)/rho_a in [-1, 1]": 1.0 - np.abs(g.sin_alpha_a),
         "concave arcsine argument (h_f + X_f)/rho_f in [-1, 1]": 1.0 - np.abs(g.sin_alpha_f),
         "convex arc length l1 > 0": np.asarray(g.l1),
@@ -261,4 +263,4 @@ def tooth_depth_mm(g: ToothGeometry, x1: np.ndarray, y1: np.ndarray) -> np.ndarr
     flank = (flank_x_at_y(g, yc) - ax) * cos_t
     d_tooth = np.minimum(flank, g.y_tip - y1)
     d_rim = np.minimum(g.y_root - y1, y1 - g.y_bore)
-    return np.minimum(np.maximum(d_tooth, d_rim), g.half_pitch - ax)
+    return np.minimum(np.minimum(np.maximum(d_tooth, d_rim), g.half_pitch - ax), y1 - g.y_bore)

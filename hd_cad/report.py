@@ -51,10 +51,14 @@ def branches_markdown(points: ConjugatePoints) -> str:
                      f"{r['phi_min_deg']:.2f} .. {r['phi_max_deg']:.2f} | "
                      f"{r['x2_min_mm']:.4f} .. {r['x2_max_mm']:.4f} | "
                      f"{r['y2_min_mm']:.4f} .. {r['y2_max_mm']:.4f} |")
-    extra = int(np.sum(points.roots_per_s != 2))
     lines.append("")
-    lines.append(f"Roots per flank point: {sorted(set(points.roots_per_s.tolist()))} "
-                 f"({extra} conjugate points belong to flank points without exactly two roots).")
+    counts = []
+    for j, seg in enumerate(SEGMENTS):
+        roots = points.flank_roots[points.flank_segment == j]
+        hist = ", ".join(f"{int((roots == r).sum())} with {r}" for r in np.unique(roots))
+        counts.append(f"{seg}: {hist}")
+    lines.append("Roots per flank sample (a sample with none never meshes): " + "; ".join(counts)
+                 + ".")
     return "\n".join(lines)
 
 

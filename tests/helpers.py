@@ -22,7 +22,7 @@ PAPER_TOOTH = ToothVariables()
 #: A few valid designs besides the paper's point: (rho_a, rho_f, gamma_deg, h_l1, h_l2, K, Kdef).
 OTHER_TEETH = (
     ToothVariables(0.60, 0.90, 8.0, 0.03, 0.02, 1.20),
-    ToothVariables(0.85, 0.55, 14.0, 0.0, 0.05, 1.10),
+    ToothVariables(0.85, 0.85, 14.0, 0.0, 0.05, 1.10),
     ToothVariables(0.50, 0.70, 5.0, 0.08, 0.0, 1.30),
     ToothVariables(0.71, 0.80, 10.44, 0.01, 0.07, 0.90, "tooth/slot"),
 )
