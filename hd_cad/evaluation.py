@@ -43,12 +43,13 @@ class Evaluator:
     """
 
     def __init__(self, objective: FastObjective, workers: int = 1,
-                 dask_address: str | None = None):
+                 dask_address: str | None = None, dask_timeout_s: float = 10.0):
         if workers < 1:
             raise HdCadError(f"workers must be >= 1, got {workers}")
         self.objective = objective
         self.workers = workers
         self.dask_address = dask_address
+        self.dask_timeout_s = dask_timeout_s
         self.nfev = 0
         self._pool = None
         self._client = None
@@ -62,8 +63,8 @@ class Evaluator:
                 raise HdCadError("--dask needs the 'distributed' package: "
                                  "pip install 'hd-cad[dask]'") from err
             try:
-                self._client = Client(self.dask_address, timeout="10s")
-            except (OSError, TimeoutError) as err:
+                self._client = Client(self.dask_address, timeout=f"{self.dask_timeout_s}s")
+            except Exception as err:           # refused, timed out, or a malformed address
                 raise HdCadError(f"cannot reach the Dask scheduler at {self.dask_address!r}: "
                                  f"{err}") from err
             self._remote_objective = self._client.scatter(self.objective, broadcast=True)

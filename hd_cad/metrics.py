@@ -52,6 +52,10 @@ def paper_T(x_1, y_1, x_2, y_2, degree: int = 4, n_points: int = 50) -> TResult:
     Raises :class:`ConjugateError` when the domain is empty or a branch has too few points.
     """
     x_1, y_1, x_2, y_2 = (np.asarray(a, dtype=float) for a in (x_1, y_1, x_2, y_2))
+    for name, x in (("profile 2", x_1), ("profile 5", x_2)):
+        if x.size < degree + 1:
+            raise ConjugateError(f"{name} has {x.size} points, fewer than degree + 1 = "
+                                 f"{degree + 1}")
     lo, hi = common_domain(x_1, x_2)
     if not hi > lo:
         raise ConjugateError(

@@ -30,8 +30,8 @@ OK, NOT_A_TOOTH, NO_COMMON_DOMAIN, BELOW_MIN_OVERLAP = 0, 1, 2, 3
 class FastEvaluation:
     """Per-design results of a population, each of shape (P,).
 
-    ``objective`` is T (mm) where ``status == OK`` and a penalty above :data:`PENALTY_MM`
-    otherwise; ``T, T_ave`` are NaN where they do not exist; ``overlap_mm`` the common x2
+    ``objective`` is T (mm) where ``status == OK`` and a penalty of at least
+    :data:`PENALTY_MM` otherwise; ``T, T_ave`` are NaN where they do not exist; ``overlap_mm`` the common x2
     domain length of profiles 2 and 5; ``dual_gap_mm`` the longest stretch of it where the
     two lie within the design's gap tolerance (polynomial-free; only when asked for).
     """
@@ -154,7 +154,7 @@ class FastObjective:
         meet = hi > lo
         overlap = np.where(meet, hi - lo, 0.0)
         span = np.where(meet, hi - lo, 1.0)
-        mid = np.where(meet, 0.5 * (np.where(meet, hi, 0.0) + np.where(meet, lo, 0.0)), 0.0)
+        mid = 0.5 * (np.where(meet, hi, 0.0) + np.where(meet, lo, 0.0))
         y_ref = np.where(valid, y2, 0.0).sum(1) / np.maximum(valid.sum(1), 1)  # fit offset
 
         # Both profiles fitted in one batch (rows: P designs of profile 2, then of profile 5),
@@ -168,10 +168,8 @@ class FastObjective:
         Vw = V * w[..., None]
         A = np.einsum("pni,pnj->pij", Vw, V)
         rhs = np.einsum("pni,pn->pi", Vw, np.where(inside, ys - ref2, 0.0))
-        good = w.sum(1) >= d + 1
-        A[~good] = np.eye(d + 1)
-        rhs[~good] = 0.0
-        coef = np.linalg.solve(A, rhs[..., None])[..., 0]
+        good = (w.sum(1) >= d + 1) & np.tile(meet, 2)
+        coef, good = _solve_fits(A, rhs, good)
         c1, c2, good1, good2 = coef[:P], coef[P:], good[:P], good[P:]
         Fi = (c1 - c2) @ self.V_eval.T                                            # (P, n_points)
         ok = tooth_ok & meet & good1 & good2
@@ -195,6 +193,28 @@ class FastObjective:
                                            yb[i][vb[i]], lo[i], hi[i], self.gap_tolerance_mm)
         return FastEvaluation(objective=objective, T=T, T_ave=T_ave, overlap_mm=overlap,
                               dual_gap_mm=dual, status=status)
+
+
+def _solve_fits(A: np.ndarray, rhs: np.ndarray, good: np.ndarray):
+    """Solve the batch of normal equations A c = rhs (shapes (R, d+1, d+1), (R, d+1)).
+
+    Rows not ``good`` are skipped; a row whose system is singular (its points cluster on
+    fewer than d+1 distinct x) becomes not good instead of failing the whole batch.
+    """
+    eye = np.eye(A.shape[-1])
+    A = np.where(good[:, None, None], A, eye)
+    rhs = np.where(good[:, None], rhs, 0.0)
+    try:
+        return np.linalg.solve(A, rhs[..., None])[..., 0], good
+    except np.linalg.LinAlgError:
+        coef = np.zeros_like(rhs)
+        good = good.copy()
+        for r in range(A.shape[0]):
+            try:
+                coef[r] = np.linalg.solve(A[r], rhs[r])
+            except np.linalg.LinAlgError:
+                good[r] = False
+        return coef, good
 
 
 def _legendre_basis(t: np.ndarray, degree: int) -> np.ndarray:

@@ -182,7 +182,7 @@ def polish(objective: Callable[[np.ndarray], float], x0: np.ndarray, bounds: np.
     res = minimize(scaled, z0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(z0),
                    options=dict(maxfev=max_fev, xatol=1e-9, fatol=1e-12, initial_simplex=None))
     x = lo + np.clip(res.x, 0.0, 1.0) * span
-    return x, float(objective(x)), int(res.nfev)
+    return x, float(objective(x)), int(res.nfev) + 1
 
 
 def optimize(design: Design, method: str | None = None, seed: int | None = None,

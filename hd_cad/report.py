@@ -93,16 +93,25 @@ def sensitivity_markdown(s: SensitivityResult) -> str:
         if r["lower"] is None:
             rng = "none (T at the centre is above the threshold)"
         else:
-            lo = ("<= " if r["lower_open"] else "") + f"{r['lower']:.6g}"
-            hi = (">= " if r["upper_open"] else "") + f"{r['upper']:.6g}"
+            lo = _end_mark(r["lower_reason"], "<= ") + f"{r['lower']:.6g}"
+            hi = _end_mark(r["upper_reason"], ">= ") + f"{r['upper']:.6g}"
             rng = f"{lo} .. {hi} (-{r['minus']:.3g} / +{r['plus']:.3g})"
         paper = PAPER_TOLERANCES.get(r["parameter"])
         ptxt = f"{paper[0]:g} .. {paper[1]:g}" if paper else "-"
         lines.append(f"| {r['parameter']} | {r['center']:.6g} | {rng} | {ptxt} | "
                      f"{_f(r['slope_mm_per_unit'])} |")
     lines.append("")
-    lines.append("'<=' / '>=' mark a range that reaches the end of the sweep.")
+    lines.append("'<=' / '>=' mark a range that reaches the end of the sweep; '|' an end "
+                 "where the varied design stops having a T (not a tooth, or no common domain).")
     return "\n".join(lines)
+
+
+def _end_mark(reason: str | None, open_mark: str) -> str:
+    if reason == "sweep end":
+        return open_mark
+    if reason and reason.startswith("no T"):
+        return "| "
+    return ""
 
 
 def optimum_markdown(r: OptimizationResult) -> str:

@@ -33,7 +33,8 @@ class Sweep:
 
     ``lower, upper``: the tolerance range (variable's unit), ``None`` when T at the centre is
     not below the threshold; ``*_open`` when the range reaches the sweep's end (the true
-    end lies further out). ``slope_per_unit``: |dT/dx| at the centre (mm per unit), the
+    end lies further out); ``*_reason`` why an end is where it is ("threshold", "sweep end",
+    or "no T beyond ..." where the varied design stops having a T). ``slope_per_unit``: |dT/dx| at the centre (mm per unit), the
     secant over one sweep step each side (NaN if a neighbour has no T).
     """
 
@@ -45,6 +46,8 @@ class Sweep:
     upper: float | None
     lower_open: bool
     upper_open: bool
+    lower_reason: str | None
+    upper_reason: str | None
     slope_per_unit: float
 
 
@@ -69,14 +72,31 @@ class SensitivityResult:
                 minus=None if s.lower is None else s.center - s.lower,
                 plus=None if s.upper is None else s.upper - s.center,
                 lower_open=s.lower_open, upper_open=s.upper_open,
+                lower_reason=s.lower_reason, upper_reason=s.upper_reason,
                 slope_mm_per_unit=s.slope_per_unit,
                 paper_lower=paper[0] if paper else None, paper_upper=paper[1] if paper else None))
         return rows
 
 
-def _edge(f, a: float, b: float) -> float:
-    """Where f = T - threshold changes sign between a and b (bisection-safe brentq)."""
-    return float(brentq(f, a, b, xtol=1e-12, rtol=1e-12))
+def _edge(T_at, threshold: float, inner: float, outer: float) -> tuple[float, str]:
+    """The end of the range between ``inner`` (T below threshold) and ``outer`` (not).
+
+    Where T exists at ``outer`` the end is the crossing T = threshold (brentq); where the
+    design at ``outer`` has no T (not a tooth, or profiles 2 and 5 do not meet) it is the
+    limit of validity, found by bisection. Returns (value, reason).
+    """
+    if np.isfinite(T_at(outer)):
+        return float(brentq(lambda v: T_at(v) - threshold, inner, outer, xtol=1e-13,
+                            rtol=4 * np.finfo(float).eps)), "threshold"
+    for _ in range(200):
+        mid = 0.5 * (inner + outer)
+        if mid in (inner, outer):
+            break
+        if np.isfinite(T_at(mid)) and T_at(mid) < threshold:
+            inner = mid
+        else:
+            outer = mid
+    return float(inner), "no T beyond (not a tooth, or no common domain)"
 
 
 def sweep_variable(objective: FastObjective, x0: np.ndarray, i: int, span: float,
@@ -94,32 +114,32 @@ def sweep_variable(objective: FastObjective, x0: np.ndarray, i: int, span: float
         e = objective.evaluate(x[None, :])
         return float(e.T[0]) if e.status[0] == OK else np.inf
 
-    def excess(v: float) -> float:
-        return T_at(v) - threshold
-
     c = n_steps // 2
     # Secant over one sweep step each side: T jumps by tiny amounts where a branch point
     # enters the common domain, so a much smaller step would measure those jumps.
     slope = abs(T[c + 1] - T[c - 1]) / (values[c + 1] - values[c - 1])
-    t0 = T_at(x0[i])
     lower = upper = None
-    lower_open = upper_open = False
-    if t0 < threshold:
+    reasons = [None, None]
+    if T_at(x0[i]) < threshold:
         below = np.nan_to_num(T, nan=np.inf) < threshold
-        j = c
-        while j - 1 >= 0 and below[j - 1]:
-            j -= 1
-        lower_open = j == 0
-        lower = float(values[0]) if lower_open else _edge(excess, values[j - 1], x0[i] if j == c else values[j])
-        j = c
-        while j + 1 < n_steps and below[j + 1]:
-            j += 1
-        upper_open = j == n_steps - 1
-        upper = float(values[-1]) if upper_open else _edge(excess, x0[i] if j == c else values[j], values[j + 1])
+        ends = []
+        for side, step in enumerate((-1, 1)):
+            j = c
+            while 0 <= j + step < n_steps and below[j + step]:
+                j += step
+            if j + step < 0 or j + step >= n_steps:
+                ends.append(float(values[j]))
+                reasons[side] = "sweep end"
+            else:
+                value, reasons[side] = _edge(T_at, threshold, x0[i] if j == c else values[j],
+                                             values[j + step])
+                ends.append(value)
+        lower, upper = ends
     return Sweep(name=VARIABLES[i], center=float(x0[i]), values=tuple(map(float, values)),
-                 T=tuple(map(float, T)), lower=lower, upper=upper, lower_open=lower_open,
-                 upper_open=upper_open, slope_per_unit=float(slope))
-
+                 T=tuple(map(float, T)), lower=lower, upper=upper,
+                 lower_open=reasons[0] == "sweep end", upper_open=reasons[1] == "sweep end",
+                 lower_reason=reasons[0], upper_reason=reasons[1],
+                 slope_per_unit=float(slope))
 
 def sensitivity(design: Design, center: ToothVariables | None = None,
                 objective: FastObjective | None = None) -> SensitivityResult:
