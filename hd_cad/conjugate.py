@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .design import Design
-from .kinematics import (Poses, flank_matrix, meshing, meshing_d_phi, pose_matrix, poses,
+from .kinematics import (flank_matrix, meshing, meshing_d_phi, pose_matrix, poses,
                          to_frame1, to_frame2)
 from .profile import SEGMENTS, ToothGeometry, sample_segment, tooth_geometry, tooth_depth_mm
 from .wave import WaveGenerator, make_wave_generator

@@ -89,22 +89,32 @@ class FastObjective:
         f_lo = np.empty(M)
         f_hi = np.empty(M)
         last_row = self.grid.size - 2
-        for a in range(0, M, block):
-            b = min(M, a + block)
-            F = self.Phi @ S[:, a:b]
-            pos = F >= 0.0
-            change = pos[1:] ^ pos[:-1]
-            col = np.arange(a, b)
-            kb = np.where(col < h, last_row - np.argmax(change[::-1], axis=0),
-                          np.argmax(change, axis=0))
-            j = np.arange(b - a)
-            k[a:b], found[a:b] = kb, change[kb, j]
-            f_lo[a:b], f_hi[a:b] = F[kb, j], F[kb + 1, j]
+        for start, stop, want_last in ((0, h, True), (h, M, False)):
+            for a in range(start, stop, block):
+                b = min(stop, a + block)
+                F = self.Phi @ S[:, a:b]
+                pos = F >= 0.0
+                change = pos[1:] ^ pos[:-1]
+                kb = (last_row - np.argmax(change[::-1], axis=0) if want_last
+                      else np.argmax(change, axis=0))
+                j = np.arange(b - a)
+                k[a:b], found[a:b] = kb, change[kb, j]
+                f_lo[a:b], f_hi[a:b] = F[kb, j], F[kb + 1, j]
         return k, found, f_lo, f_hi
 
     def branches(self, X: np.ndarray):
         """Profiles 2 and 5 of a population: ``x2, y2, valid`` each (P, 2n), AB then CD;
         with the population's geometry and its (P,) not-a-tooth mask."""
+        x2, y2, valid, g, tooth_ok = self._stacked_branches(X)
+        P = tooth_ok.size
+
+        def per_design(a):                      # (2P, n) profile-major -> (P, 2n)
+            return np.hstack([a[:P], a[P:]])
+
+        return per_design(x2), per_design(y2), per_design(valid), g, tooth_ok
+
+    def _stacked_branches(self, X: np.ndarray):
+        """As :meth:`branches`, but arrays of shape (2P, n): profile 2 rows, then profile 5."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
         g = derive(self.gear, X[:, 0:1], X[:, 1:2], np.radians(X[:, 2:3]), X[:, 3:4],
                    X[:, 4:5], X[:, 5:6], self.K_definition)
@@ -134,20 +144,16 @@ class FastObjective:
         x2 = c * x1 + s * y1 + p.rho * np.sin(p.beta) + (c * ax + s * ay) * dphi
         y2 = -s * x1 + c * y1 + p.rho * np.cos(p.beta) + (-s * ax + c * ay) * dphi
         tooth_ok = np.ravel(feasible_mask(g))
-
-        def per_design(a):                      # (2h,) segment-major -> (P, 2n)
-            return a.reshape(2, P, n).transpose(1, 0, 2).reshape(P, 2 * n)
-
-        valid = per_design(found) & tooth_ok[:, None]
-        return per_design(x2), per_design(y2), valid, g, tooth_ok
+        valid = found.reshape(2 * P, n) & np.concatenate([tooth_ok, tooth_ok])[:, None]
+        return x2.reshape(2 * P, n), y2.reshape(2 * P, n), valid, g, tooth_ok
 
     def evaluate(self, X: np.ndarray, with_dual_gap: bool = False) -> FastEvaluation:
         """Everything the optimisers need about a population X of shape (P, 6)."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        P, n, d = X.shape[0], self.n, self.degree
-        x2, y2, valid, g, tooth_ok = self.branches(X)
-        xa, ya, va = x2[:, :n], y2[:, :n], valid[:, :n]
-        xb, yb, vb = x2[:, n:], y2[:, n:], valid[:, n:]
+        P, d = X.shape[0], self.degree
+        xs, ys, vs, g, tooth_ok = self._stacked_branches(X)
+        xa, ya, va = xs[:P], ys[:P], vs[:P]
+        xb, yb, vb = xs[P:], ys[P:], vs[P:]
         with np.errstate(invalid="ignore"):
             lo = np.maximum(np.where(va, xa, np.inf).min(1), np.where(vb, xb, np.inf).min(1))
             hi = np.minimum(np.where(va, xa, -np.inf).max(1), np.where(vb, xb, -np.inf).max(1))
@@ -155,12 +161,12 @@ class FastObjective:
         overlap = np.where(meet, hi - lo, 0.0)
         span = np.where(meet, hi - lo, 1.0)
         mid = 0.5 * (np.where(meet, hi, 0.0) + np.where(meet, lo, 0.0))
-        y_ref = np.where(valid, y2, 0.0).sum(1) / np.maximum(valid.sum(1), 1)  # fit offset
+        y_ref = (np.where(va, ya, 0.0).sum(1) + np.where(vb, yb, 0.0).sum(1)) / np.maximum(
+            va.sum(1) + vb.sum(1), 1)                                         # fit offset
 
         # Both profiles fitted in one batch (rows: P designs of profile 2, then of profile 5),
         # in the Legendre basis on the common domain scaled to [-1, 1].
-        xs, ys, vs = np.vstack([xa, xb]), np.vstack([ya, yb]), np.vstack([va, vb])
-        mid2, span2, ref2 = np.tile(mid, 2)[:, None], np.tile(span, 2)[:, None], np.tile(y_ref, 2)[:, None]
+        mid2, span2, ref2 = (np.concatenate([v, v])[:, None] for v in (mid, span, y_ref))
         t = (xs - mid2) * (2.0 / span2)
         inside = vs & (t >= -1.0 - 1e-12) & (t <= 1.0 + 1e-12)
         w = inside.astype(float)
@@ -168,7 +174,7 @@ class FastObjective:
         Vw = V * w[..., None]
         A = np.einsum("pni,pnj->pij", Vw, V)
         rhs = np.einsum("pni,pn->pi", Vw, np.where(inside, ys - ref2, 0.0))
-        good = (w.sum(1) >= d + 1) & np.tile(meet, 2)
+        good = (w.sum(1) >= d + 1) & np.concatenate([meet, meet])
         coef, good = _solve_fits(A, rhs, good)
         c1, c2, good1, good2 = coef[:P], coef[P:], good[:P], good[P:]
         Fi = (c1 - c2) @ self.V_eval.T                                            # (P, n_points)
