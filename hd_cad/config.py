@@ -22,6 +22,9 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from .design import (
+    K_DEFINITIONS,
+    METHODS,
+    WAVE_TYPES,
     Bounds,
     Design,
     GearData,
@@ -123,7 +126,7 @@ _SCHEMA: dict[str, _Table] = {
     ),
     "wave_generator": _table(
         WaveGeneratorSpec, True,
-        type=("str", _one_of("cosine", "elliptical")),
+        type=("str", _one_of(*WAVE_TYPES)),
         deformation_coefficient=("float", (lambda v: 0 < v <= 3, "must be in (0, 3]")),
     ),
     "tooth": _table(
@@ -134,7 +137,7 @@ _SCHEMA: dict[str, _Table] = {
         h_l1_mm=("float", _NONNEG),
         h_l2_mm=("float", _NONNEG),
         K=("float", _POS),
-        K_definition=("str", _one_of("slot/tooth", "tooth/slot")),
+        K_definition=("str", _one_of(*K_DEFINITIONS)),
     ),
     "objective": _table(
         ObjectiveSettings, False,
@@ -152,7 +155,7 @@ _SCHEMA: dict[str, _Table] = {
             rho_a_mm=_BOUND, rho_f_mm=_BOUND, gamma_deg=_BOUND,
             h_l1_mm=_BOUND, h_l2_mm=_BOUND, K=_BOUND,
         )},
-        method=("str", _one_of("ga", "de", "nsga2")),
+        method=("str", _one_of(*METHODS)),
         population=("int", _ge(4)),
         generations=("int", _ge(1)),
         crossover_probability=("float", _PROB),

@@ -117,13 +117,13 @@ def number_branches(sample: np.ndarray, segment_index: int, n_samples: int):
     return branch, counts[sample]
 
 
-def cut_depth(gear, wave: WaveGenerator, g: ToothGeometry, x2, y2, phi_own,
-              n_phi: int = 2881, exclude_rad: float = 0.0) -> np.ndarray:
+def cut_depth(gear, wave: WaveGenerator, g: ToothGeometry, x2, y2,
+              n_phi: int = 2881) -> np.ndarray:
     """Deepest cover (mm) of frame-2 points by the tooth over the meshing cycle.
 
     The tooth (with its rim, one pitch wide) is placed at ``n_phi`` angles; each point is
-    taken into frame 1 and its depth inside the tooth region computed. Angles within
-    ``exclude_rad`` of the point's own root ``phi_own`` are skipped. Shape of ``x2``.
+    taken into frame 1 and its depth inside the tooth region computed. At the point's own
+    root the depth is ~0, so a real point scores at most about 0. Shape of ``x2``.
     """
     grid = np.linspace(PHI_RANGE[0], PHI_RANGE[1], n_phi)
     p = poses(gear, wave, grid[:, None])
@@ -132,10 +132,7 @@ def cut_depth(gear, wave: WaveGenerator, g: ToothGeometry, x2, y2, phi_own,
     for start in range(0, best.size, chunk):
         sl = slice(start, start + chunk)
         X1, Y1 = to_frame1(p, x2[None, sl], y2[None, sl])
-        d = tooth_depth_mm(g, X1, Y1)
-        if exclude_rad > 0:
-            d = np.where(np.abs(grid[:, None] - phi_own[None, sl]) <= exclude_rad, -np.inf, d)
-        best[sl] = d.max(axis=0)
+        best[sl] = tooth_depth_mm(g, X1, Y1).max(axis=0)
     return best
 
 
@@ -158,7 +155,7 @@ def solve(design: Design, samples_per_segment: int | None = None, n_scan: int = 
         flank.append((np.full(n, j), f.s, np.bincount(k, minlength=n)))
     branch, segment, s, phi, x2, y2, counts = (np.concatenate(c) for c in zip(*parts))
     flank_segment, flank_s, flank_roots = (np.concatenate(c) for c in zip(*flank))
-    depth = cut_depth(gear, wave, g, x2, y2, phi, n_phi=n_phi_classify)
+    depth = cut_depth(gear, wave, g, x2, y2, n_phi=n_phi_classify)
     real = depth <= design.objective.cut_tolerance_mm
     return ConjugatePoints(branch=branch, segment=segment, s_mm=s, phi_rad=phi, x2_mm=x2,
                            y2_mm=y2, real=real, cut_depth_mm=depth, roots_per_s=counts,

@@ -10,6 +10,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+#: Choices of the string-valued settings (design files are checked against these).
+WAVE_TYPES: tuple[str, ...] = ("cosine", "elliptical")
+K_DEFINITIONS: tuple[str, ...] = ("slot/tooth", "tooth/slot")
+METHODS: tuple[str, ...] = ("ga", "de", "nsga2")
+
 #: Names of the six design variables, in the order the optimiser uses.
 VARIABLES: tuple[str, ...] = ("rho_a_mm", "rho_f_mm", "gamma_deg", "h_l1_mm", "h_l2_mm", "K")
 

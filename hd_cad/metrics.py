@@ -85,17 +85,15 @@ def polyline_distance(px: np.ndarray, py: np.ndarray, cx: np.ndarray, cy: np.nda
     return np.sqrt(qx * qx + qy * qy).min(axis=1)
 
 
-def _longest_run(mask: np.ndarray) -> tuple[int, int]:
-    """(start, stop) of the longest run of True in ``mask`` (stop exclusive); (0, 0) if none."""
-    best, start = (0, 0), None
-    for i, flag in enumerate(np.r_[mask, False]):
-        if flag and start is None:
-            start = i
-        elif not flag and start is not None:
-            if i - start > best[1] - best[0]:
-                best = (start, i)
-            start = None
-    return best
+def longest_run(mask: np.ndarray) -> tuple[int, int]:
+    """(start, stop) of the first longest run of True in ``mask`` (stop exclusive); (0, 0)
+    if there is none."""
+    edges = np.diff(np.r_[0, np.asarray(mask, dtype=np.int8), 0])
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    if starts.size == 0:
+        return 0, 0
+    j = int(np.argmax(stops - starts))
+    return int(starts[j]), int(stops[j])
 
 
 @dataclass(frozen=True)
@@ -154,7 +152,7 @@ def dual_conjugate_metrics(b2: dict, b5: dict, degree: int = 4, n_points: int = 
     dev = np.abs(np.interp(xd, x2, y2) - np.interp(xd, x5, y5))
     both_real = (np.interp(xd, x2, real2.astype(float)) > 0.5) & \
                 (np.interp(xd, x5, real5.astype(float)) > 0.5)
-    a, b = _longest_run((dev <= gap_tolerance_mm) | both_real)
+    a, b = longest_run((dev <= gap_tolerance_mm) | both_real)
     if b > a:
         xa, xb = xd[a], xd[b - 1]
         xs = np.linspace(xa, xb, 200)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import Design
+from .metrics import longest_run
 from .kinematics import flank_matrix, meshing, meshing_d_phi, pose_matrix, poses
 from .profile import derive, feasible_mask, sample_segment, violations
 from .wave import make_wave_generator
@@ -239,9 +240,5 @@ def _dual_gap_length(xa, ya, xb, yb, lo, hi, tol, n_dense: int = 400) -> float:
     oa, ob = np.argsort(xa), np.argsort(xb)
     xd = np.linspace(lo, hi, n_dense)
     close = np.abs(np.interp(xd, xa[oa], ya[oa]) - np.interp(xd, xb[ob], yb[ob])) <= tol
-    if not close.any():
-        return 0.0
-    edges = np.diff(np.r_[0, close.astype(int), 0])
-    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-    j = np.argmax(stops - starts)
-    return float(xd[stops[j] - 1] - xd[starts[j]])
+    a, b = longest_run(close)
+    return float(xd[b - 1] - xd[a]) if b > a else 0.0

@@ -23,12 +23,10 @@ from typing import Callable
 
 import numpy as np
 
-from .design import VARIABLES, Design
+from .design import METHODS, VARIABLES, Design
 from .errors import HdCadError
 from .evaluation import Evaluator
 from .objective import OK, PENALTY_MM, FastObjective
-
-METHODS: tuple[str, ...] = ("ga", "de", "nsga2")
 
 #: callback(generation, best_x, best_T) -> True to stop the run.
 Callback = Callable[[int, np.ndarray, float], bool | None]
@@ -180,7 +178,7 @@ def polish(objective: Callable[[np.ndarray], float], x0: np.ndarray, bounds: np.
 
     z0 = (np.asarray(x0) - lo) / span
     res = minimize(scaled, z0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(z0),
-                   options=dict(maxfev=max_fev, xatol=1e-9, fatol=1e-12, initial_simplex=None))
+                   options=dict(maxfev=max_fev, xatol=1e-9, fatol=1e-12))
     x = lo + np.clip(res.x, 0.0, 1.0) * span
     return x, float(objective(x)), int(res.nfev) + 1
 
@@ -224,9 +222,9 @@ def optimize(design: Design, method: str | None = None, seed: int | None = None,
         nfev += n_polish
         if pf < before:
             x = px
-    final = objective.evaluate(x[None, :])
-    fun = float(objective(x))
-    nfev += 2
+    final = objective.evaluate(x[None, :])          # the same call objective(x) makes
+    fun = float(final.objective[0])
+    nfev += 1
     wall = time.perf_counter() - t0
     success = fun < PENALTY_MM
     if not success:

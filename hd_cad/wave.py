@@ -17,7 +17,7 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipeinc
 
-from .design import GearData, WaveGeneratorSpec
+from .design import WAVE_TYPES, GearData, WaveGeneratorSpec
 from .errors import DesignFileError
 
 
@@ -155,9 +155,6 @@ def _semi_minor(r_m: float, w0: float) -> float:
         return 4.0 * a * float(ellipe(1.0 - (b / a) ** 2)) - 2.0 * math.pi * r_m
 
     return brentq(excess, r_m - 2.0 * w0, a, xtol=1e-14, rtol=1e-15)
-
-
-WAVE_TYPES: tuple[str, ...] = ("cosine", "elliptical")
 
 
 def make_wave_generator(gear: GearData, spec: WaveGeneratorSpec) -> WaveGenerator:

@@ -199,10 +199,10 @@ def test_two_workers_same_as_serial(serial, method):
 
 def test_two_workers_evaluate_populations_in_the_workers(serial):
     # Workers count in their own copies: this process sees only the final evaluations
-    # (the unpolished best, the result's evaluate and objective(x): 3 designs).
+    # (the unpolished best and the result's own evaluation: 2 designs).
     _Counting.rows = 0
     r = _run("ga", workers=2, objective=_Counting(SMALL))
-    assert _Counting.rows == 3 and r.nfev == serial["ga"].nfev
+    assert _Counting.rows == 2 and r.nfev == serial["ga"].nfev
 
 
 @pytest.fixture(scope="module")

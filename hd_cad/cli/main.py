@@ -11,6 +11,7 @@ from dataclasses import replace
 from typing import Sequence
 
 from .. import __version__
+from ..design import METHODS
 from ..errors import HdCadError
 
 
@@ -46,7 +47,7 @@ def _add_design(p: argparse.ArgumentParser, optional: bool = False) -> None:
 
 
 def _add_optimizer(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--method", choices=("ga", "de", "nsga2"), help="default: the design's")
+    p.add_argument("--method", choices=METHODS, help="default: the design's")
     p.add_argument("--seed", type=_int_at_least(0), help="random seed (default: the design's)")
     p.add_argument("--workers", type=_int_at_least(1), default=1,
                    help="evaluate populations on N processes")
@@ -142,11 +143,11 @@ def _metrics_or_none(design):
 
 
 def cmd_sensitivity(args) -> int:
+    from .. import api
     from ..sensitivity import sensitivity
     from .output import staged_output
     from .writers import write_sensitivity_outputs
     design = _load(args.design)
-    from .. import api
     api.profile(design)
     with staged_output(args.out) as stage:
         sens = sensitivity(design)
