@@ -105,10 +105,12 @@ class _Table:
     required: bool
     keys: dict[str, tuple[str, Check | None]]
     subtables: dict[str, "_Table"]
+    optional: frozenset[str] = frozenset()   # keys that may be left out of a required table
 
 
-def _table(cls: type, required: bool, sub: dict[str, _Table] | None = None, **keys) -> _Table:
-    return _Table(cls, required, keys, sub or {})
+def _table(cls: type, required: bool, sub: dict[str, _Table] | None = None,
+           optional: tuple[str, ...] = (), **keys) -> _Table:
+    return _Table(cls, required, keys, sub or {}, frozenset(optional))
 
 
 _BOUND = ("pair", _LO_HI)
@@ -128,6 +130,8 @@ _SCHEMA: dict[str, _Table] = {
         WaveGeneratorSpec, True,
         type=("str", _one_of(*WAVE_TYPES)),
         deformation_coefficient=("float", (lambda v: 0 < v <= 3, "must be in (0, 3]")),
+        bearing_radial_thickness_mm=("float", _POS),
+        optional=("bearing_radial_thickness_mm",),
     ),
     "tooth": _table(
         ToothVariables, True,
@@ -204,7 +208,7 @@ def _read_table(spec: _Table, data: Any, prefix: str, source: str) -> Any:
     for key, (kind, check) in spec.keys.items():
         dotted = f"{prefix}.{key}"
         if key not in data:
-            if spec.required:
+            if spec.required and key not in spec.optional:
                 raise _fail(source, dotted, "missing required key")
             continue
         value = data[key]

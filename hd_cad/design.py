@@ -53,6 +53,9 @@ class WaveGeneratorSpec:
 
     type: str = "cosine"
     deformation_coefficient: float = 1.0
+    #: Radial thickness of the flexible bearing between the flexspline bore and the cam (mm);
+    #: optional in design files. 8 mm suits the ~100 mm bore of the paper's case.
+    bearing_radial_thickness_mm: float = 8.0
 
 
 @dataclass(frozen=True)

@@ -237,7 +237,15 @@ def test_boundary_values_accepted(tmp_path, dotted, value):
 
 # ------------------------------------------------------------------------- errors
 
-REQUIRED_KEYS = [f"{t}.{f.name}" for t, cls in REQUIRED.items() for f in fields(cls)]
+REQUIRED_KEYS = [f"{t}.{f.name}" for t, cls in REQUIRED.items() for f in fields(cls)
+                 if f.name not in config._SCHEMA[t].optional]
+
+
+def test_optional_key_in_a_required_table_takes_its_default(tmp_path):
+    data = _base()
+    data["wave_generator"].pop("bearing_radial_thickness_mm", None)
+    assert _load(tmp_path, data).wave_generator.bearing_radial_thickness_mm == \
+        WaveGeneratorSpec().bearing_radial_thickness_mm
 
 
 @pytest.mark.parametrize("dotted", REQUIRED_KEYS)
