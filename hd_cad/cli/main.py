@@ -12,6 +12,7 @@ from typing import Sequence
 
 from .. import __version__
 from ..design import METHODS
+from . import build_cmd
 from ..errors import HdCadError
 
 
@@ -73,6 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_optimizer(p)
     p = sub.add_parser("sensitivity", help="single-parameter sweeps and the tolerance table")
     _add_design(p)
+    p = sub.add_parser("build", help="the parts as STEP, STL and DXF files")
+    _add_design(p)
+    build_cmd.add_args(p)
     p = sub.add_parser("run", help="the main job: evaluate, optimise, sensitivity, report")
     _add_design(p, optional=True)
     _add_optimizer(p)
@@ -189,8 +193,22 @@ def cmd_run(args) -> int:
     return 0
 
 
+def cmd_build(args) -> int:
+    from .. import api
+    from .output import staged_output
+    from .writers import write_json_summary
+    design = _load(args.design)
+    api.profile(design)
+    with staged_output(args.out) as stage:
+        summary = build_cmd.run(args, stage, design, log=_say)
+        write_json_summary(stage, "build.json", summary)
+    names = ", ".join(sorted(summary["parts"]))
+    print(f"built {names}; wrote {', '.join(args.formats)} files into {args.out}")
+    return 0
+
+
 COMMANDS = {"conjugate": cmd_conjugate, "optimize": cmd_optimize,
-            "sensitivity": cmd_sensitivity, "run": cmd_run}
+            "sensitivity": cmd_sensitivity, "build": cmd_build, "run": cmd_run}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

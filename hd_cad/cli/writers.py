@@ -102,3 +102,8 @@ def write_sensitivity_outputs(stage: Staging, sens: SensitivityResult, prefix: s
     stage.write_csv(prefix + "tolerance_table.csv", list(table[0].keys()),
                     ([("" if v is None else v) for v in row.values()] for row in table))
     _plot(stage, prefix + "sensitivity.png", lambda: plots.plot_sensitivity(sens))
+
+
+def write_json_summary(stage: Staging, name: str, data: dict) -> None:
+    """Any summary dict as JSON (NaN and infinities become null)."""
+    stage.write_json(name, _clean(data))

@@ -1,0 +1,113 @@
+"""``hd-cad build``: the drive's parts as STEP, STL and DXF files, from a design."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+PARTS: tuple[str, ...] = ("flexspline", "rigid_gear", "wave_generator")
+FORMATS: tuple[str, ...] = ("step", "stl", "dxf")
+#: STL chord tolerance (mm, absolute) unless --stl-tolerance says otherwise.
+STL_TOLERANCE_MM = 0.01
+#: Sectors each ring is glued from (fast STEP import, see the README).
+N_SECTORS = 20
+
+
+def _choices(allowed: tuple[str, ...], option: str):
+    def parse(text: str) -> tuple[str, ...]:
+        items = tuple(t.strip() for t in text.split(",") if t.strip())
+        bad = [t for t in items if t not in allowed]
+        if bad or not items:
+            raise argparse.ArgumentTypeError(
+                f"{option} takes a comma-separated list of {', '.join(allowed)}; got {text!r}")
+        return items
+    return parse
+
+
+def _positive_mm(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a length in mm, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def add_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--parts", type=_choices(PARTS, "--parts"), default=PARTS,
+                   help="comma-separated parts (default: all three)")
+    p.add_argument("--formats", type=_choices(FORMATS, "--formats"), default=FORMATS,
+                   help="comma-separated formats (default: step,stl,dxf)")
+    p.add_argument("--stl-tolerance", type=_positive_mm, default=STL_TOLERANCE_MM, metavar="MM",
+                   help=f"absolute STL chord tolerance in mm (default {STL_TOLERANCE_MM})")
+
+
+def build_parts(design, parts: tuple[str, ...], log=print) -> dict:
+    """The requested parts: {name: (whole section, sectors it is built from, solid, info)}."""
+    from ..cad.parts import ring_solid
+    from ..cam_section import cam_outline
+    from ..flexspline_section import ring_section
+    from ..flexspline_section import sector_sections as flexspline_sectors
+    from ..profile import tooth_geometry
+    from ..rigid_section import rigid_gear_section, sector_sections
+
+    out = {}
+    width = design.gear.face_width_mm
+    for name in parts:
+        t0 = time.perf_counter()
+        if name == "flexspline":
+            g = tooth_geometry(design.gear, design.tooth)
+            whole = ring_section(design.gear, g)
+            sections = flexspline_sectors(design.gear, g, N_SECTORS)
+            info = {}
+        elif name == "rigid_gear":
+            rs = rigid_gear_section(design)
+            whole = rs.section
+            sections = sector_sections(rs, N_SECTORS)
+            info = dict(worst_flank_deviation_mm=rs.worst_deviation_mm,
+                        worst_conjugate_deviation_mm=rs.worst_conjugate_deviation_mm,
+                        flank=rs.spec.flank, backlash_mm=rs.spec.backlash_mm,
+                        tip_radius_mm=rs.tip_radius_mm, root_radius_mm=rs.root_radius_mm,
+                        outer_radius_mm=rs.outer_radius_mm)
+        else:
+            cam = cam_outline(design, design.wave_generator.bearing_radial_thickness_mm)
+            whole = cam.section
+            sections = [whole]
+            info = dict(worst_outline_deviation_mm=cam.worst_deviation_mm,
+                        major_radius_mm=cam.major_radius_mm, minor_radius_mm=cam.minor_radius_mm,
+                        offset_from_neutral_line_mm=cam.offset_mm)
+        solid = ring_solid(sections, width, name=name)
+        area = whole.area()
+        info.update(section_area_mm2=area, expected_volume_mm3=area * width,
+                    build_s=time.perf_counter() - t0)
+        log(f"hd-cad build: {name} built ({info['build_s']:.2f} s)")
+        out[name] = (whole, sections, solid, info)
+    return out
+
+
+def run(args, stage, design, log=print) -> dict:
+    """Build and write everything into the staging folder; returns the build summary."""
+    from ..cad import kernel
+    from ..cad.export import export_assembly_step, export_step, export_stl
+    from ..dxf import section_to_dxf
+
+    built = build_parts(design, tuple(args.parts), log)
+    summary = {"stl_tolerance_mm": args.stl_tolerance, "formats": list(args.formats),
+               "parts": {}}
+    for name, (_, _, solid, info) in built.items():
+        info["volume_mm3"] = kernel.volume(solid.wrapped)
+        info["volume_rel_error"] = info["volume_mm3"] / info["expected_volume_mm3"] - 1.0
+        t0 = time.perf_counter()
+        if "step" in args.formats:
+            export_step(solid, stage.path(f"{name}.step"), name)
+        if "stl" in args.formats:
+            export_stl(solid, stage.path(f"{name}.stl"), args.stl_tolerance)
+        info["write_s"] = time.perf_counter() - t0
+        summary["parts"][name] = info
+    if "step" in args.formats and len(built) > 1:
+        export_assembly_step({n: b[2] for n, b in built.items()}, stage.path("assembly.step"))
+    if "dxf" in args.formats:   # the whole outlines, without the sector cuts
+        layers = {n: b[0] for n, b in built.items()}
+        summary["dxf_entities"] = section_to_dxf(layers, stage.path("profiles.dxf"))
+    return summary
