@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from .design import (
+    FLANK_KINDS,
     K_DEFINITIONS,
     METHODS,
     WAVE_TYPES,
@@ -30,6 +31,7 @@ from .design import (
     GearData,
     ObjectiveSettings,
     OptimizerSettings,
+    RigidGearSpec,
     SensitivitySettings,
     ToothVariables,
     WaveGeneratorSpec,
@@ -176,6 +178,15 @@ _SCHEMA: dict[str, _Table] = {
         n_steps=("int", _ge(3)),
         span=("span", _ALL_POS),
     ),
+    "rigid_gear": _table(
+        RigidGearSpec, False,
+        backlash_mm=("float", _NONNEG),
+        tip_clearance_mm=("float", _NONNEG),
+        root_clearance_mm=("float", _NONNEG),
+        outer_diameter_mm=("float", _POS),
+        flank=("str", _one_of(*FLANK_KINDS)),
+        tolerance_mm=("float", _POS),
+    ),
 }
 
 #: Checks across keys of one table: (table, key, other key, predicate(value, other), rule).
@@ -290,8 +301,8 @@ def _write_table(spec: _Table, obj: Any, prefix: str, lines: list[str]) -> None:
     lines.append(f"[{prefix}]")
     for key, (kind, _) in spec.keys.items():
         value = getattr(obj, key)
-        if value is None:  # only the radii bounds: omitted means m .. 1.8 m
-            lines.append(f"# {key} omitted: m .. 1.8 m (from the module)")
+        if value is None:  # the radii bounds and the rigid gear's outer diameter
+            lines.append(f"# {key} omitted: its default follows from the module")
             continue
         if kind == "float":
             value = float(value)

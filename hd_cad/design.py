@@ -10,10 +10,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from .errors import HdCadError
+
 #: Choices of the string-valued settings (design files are checked against these).
 WAVE_TYPES: tuple[str, ...] = ("cosine", "elliptical")
 K_DEFINITIONS: tuple[str, ...] = ("slot/tooth", "tooth/slot")
 METHODS: tuple[str, ...] = ("ga", "de", "nsga2")
+FLANK_KINDS: tuple[str, ...] = ("bspline", "biarc")
 
 #: Names of the six design variables, in the order the optimiser uses.
 VARIABLES: tuple[str, ...] = ("rho_a_mm", "rho_f_mm", "gamma_deg", "h_l1_mm", "h_l2_mm", "K")
@@ -151,6 +154,41 @@ class SensitivitySettings:
 
 
 @dataclass(frozen=True)
+class RigidGearSpec:
+    """Rigid-gear section settings (a ``[rigid_gear]`` design table). Lengths in mm.
+
+    ``backlash_mm``: circumferential opening of each space on the pitch circle m z2 / 2;
+    ``tip_clearance_mm``: radial gap of the rigid tip circle over the outermost flexspline
+    root land; ``root_clearance_mm``: radial gap of the rigid root circle over the outermost
+    flexspline tip; ``outer_diameter_mm``: None means m (z2 + 10); ``flank``: "bspline" or
+    "biarc"; ``tolerance_mm``: the largest deviation of a flank from its points.
+    """
+
+    backlash_mm: float = 0.02
+    tip_clearance_mm: float = 0.05
+    root_clearance_mm: float = 0.05
+    outer_diameter_mm: float | None = None
+    flank: str = "bspline"
+    tolerance_mm: float = 1.0e-3
+
+    def check(self) -> None:
+        """Raise :class:`HdCadError` naming the first bad value."""
+        for name in ("backlash_mm", "tip_clearance_mm", "root_clearance_mm"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise HdCadError(f"rigid_gear.{name} = {v}: must be >= 0")
+        if not (math.isfinite(self.tolerance_mm) and self.tolerance_mm > 0.0):
+            raise HdCadError(f"rigid_gear.tolerance_mm = {self.tolerance_mm}: must be > 0")
+        if self.flank not in FLANK_KINDS:
+            raise HdCadError(f"rigid_gear.flank = {self.flank!r}: must be one of "
+                             f"{FLANK_KINDS}")
+        if self.outer_diameter_mm is not None and not (math.isfinite(self.outer_diameter_mm)
+                                                       and self.outer_diameter_mm > 0.0):
+            raise HdCadError(f"rigid_gear.outer_diameter_mm = {self.outer_diameter_mm}: "
+                             "must be > 0")
+
+
+@dataclass(frozen=True)
 class Design:
     """A complete design: what one TOML file holds."""
 
@@ -160,6 +198,7 @@ class Design:
     objective: ObjectiveSettings = field(default_factory=ObjectiveSettings)
     optimizer: OptimizerSettings = field(default_factory=OptimizerSettings)
     sensitivity: SensitivitySettings = field(default_factory=SensitivitySettings)
+    rigid_gear: RigidGearSpec = field(default_factory=RigidGearSpec)
 
     def with_tooth(self, tooth: ToothVariables) -> "Design":
         return replace(self, tooth=tooth)

@@ -127,8 +127,9 @@ def optimum_markdown(r: OptimizationResult) -> str:
 
 def run_report(design: Design, paper_points: ConjugatePoints, paper_metrics: Metrics,
                result: OptimizationResult, optimum_design: Design, optimum_points: ConjugatePoints,
-               optimum_metrics: Metrics, sens: SensitivityResult) -> str:
-    """The whole report of ``hd-cad run``."""
+               optimum_metrics: Metrics, sens: SensitivityResult,
+               build: dict | None = None) -> str:
+    """The whole report of ``hd-cad run`` (``build``: the summary of ``hd-cad build``)."""
     g, w = design.gear, design.wave_generator
     ratio = paper_metrics.T / PAPER_T_MM
     return "\n".join([
@@ -154,4 +155,26 @@ def run_report(design: Design, paper_points: ConjugatePoints, paper_metrics: Met
         "## 3. Sensitivity at the optimum and the tolerance table", "",
         sensitivity_markdown(sens), "",
         "Plot: `sensitivity/sensitivity.png`.", "",
+        *([] if build is None else ["## 4. Parts of the optimum design", "",
+                                    build_markdown(build), ""]),
     ])
+
+
+def build_markdown(build: dict) -> str:
+    """The parts table of a build summary: volumes against section area x face width."""
+    lines = ["| part | kernel volume (mm^3) | section area x width | relative difference | "
+             "note |", "|---|---|---|---|---|"]
+    for name, info in build["parts"].items():
+        note = ""
+        if "worst_flank_deviation_mm" in info:
+            note = (f"{info['flank']} flanks within {info['worst_flank_deviation_mm'] * 1e3:.3f}"
+                    f" um of the real conjugate points; backlash {info['backlash_mm']} mm")
+        elif "worst_outline_deviation_mm" in info:
+            note = (f"cam radii {info['major_radius_mm']:.3f} / {info['minor_radius_mm']:.3f} mm")
+        lines.append(f"| {name} | {info['volume_mm3']:.4f} | {info['expected_volume_mm3']:.4f} | "
+                     f"{info['volume_rel_error']:.1e} | {note} |")
+    lines.append("")
+    lines.append(f"Files in `parts/`: STEP per part and `assembly.step`, STL at "
+                 f"{build['stl_tolerance_mm']} mm chord tolerance, `profiles.dxf` "
+                 f"({', '.join(f'{v} {k}' for k, v in build.get('dxf_entities', {}).items())}).")
+    return "\n".join(lines)

@@ -89,7 +89,9 @@ def test_run_writes_report(tmp_path, small_design_file):
     files = _files(out)
     for name in ("report.md", "design/conjugate.csv", "design/metrics.json",
                  "optimum/optimum.json", "optimum/optimum.toml", "optimum/metrics.json",
-                 "sensitivity/sensitivity.csv", "sensitivity/tolerance_table.csv"):
+                 "sensitivity/sensitivity.csv", "sensitivity/tolerance_table.csv",
+                 "parts/flexspline.step", "parts/rigid_gear.step", "parts/wave_generator.step",
+                 "parts/assembly.step", "parts/profiles.dxf", "parts/build.json"):
         assert name in files
     report = (out / "report.md").read_text()
     design_T = json.loads((out / "design" / "metrics.json").read_text())["T"]

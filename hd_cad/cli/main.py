@@ -166,27 +166,32 @@ def cmd_run(args) -> int:
     from ..report import run_report
     from ..sensitivity import sensitivity
     from .output import staged_output
-    from .writers import (write_design_outputs, write_optimum_outputs,
+    from .writers import (write_design_outputs, write_json_summary, write_optimum_outputs,
                           write_sensitivity_outputs)
     design = _with_overrides(_load(args.design), args)
     api.profile(design)
     with staged_output(args.out) as stage:
-        _say("hd-cad run: 1/3 conjugate profile of the design's tooth")
+        _say("hd-cad run: 1/4 conjugate profile of the design's tooth")
         points = api.conjugate(design)
         m = api.metrics(design, points)
         write_design_outputs(stage, design, points, m, prefix="design/")
-        _say(f"hd-cad run: 2/3 optimising ({args.method or design.optimizer.method})")
+        _say(f"hd-cad run: 2/4 optimising ({args.method or design.optimizer.method})")
         result = _optimize(design, args)
         best = api.optimized_design(design, result)
         best_points = api.conjugate(best)
         best_m = api.metrics(best, best_points)
         write_optimum_outputs(stage, design, best, result, best_m, prefix="optimum/")
         write_design_outputs(stage, best, best_points, best_m, prefix="optimum/")
-        _say("hd-cad run: 3/3 sensitivity study at the optimum")
+        _say("hd-cad run: 3/4 sensitivity study at the optimum")
         sens = sensitivity(best)
         write_sensitivity_outputs(stage, sens, prefix="sensitivity/")
+        _say("hd-cad run: 4/4 building the parts of the optimum design")
+        build_args = argparse.Namespace(parts=build_cmd.PARTS, formats=build_cmd.FORMATS,
+                                        stl_tolerance=build_cmd.STL_TOLERANCE_MM)
+        summary = build_cmd.run(build_args, _Prefixed(stage, "parts/"), best, log=_say)
+        write_json_summary(stage, "parts/build.json", summary)
         stage.write_text("report.md", run_report(design, points, m, result, best, best_points,
-                                                 best_m, sens))
+                                                 best_m, sens, summary))
     print(f"design tooth: T = {m.T:.4e} mm; optimum: T = {best_m.T:.4e} mm "
           f"({result.method}, {result.nfev} evaluations, {result.wall_s:.1f} s); "
           f"report: {args.out}/report.md")
@@ -205,6 +210,16 @@ def cmd_build(args) -> int:
     names = ", ".join(sorted(summary["parts"]))
     print(f"built {names}; wrote {', '.join(args.formats)} files into {args.out}")
     return 0
+
+
+class _Prefixed:
+    """A staging folder seen through a subfolder prefix (for ``run``'s ``parts/``)."""
+
+    def __init__(self, stage, prefix: str):
+        self.stage, self.prefix = stage, prefix
+
+    def path(self, name: str):
+        return self.stage.path(self.prefix + name)
 
 
 COMMANDS = {"conjugate": cmd_conjugate, "optimize": cmd_optimize,
