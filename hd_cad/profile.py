@@ -56,6 +56,8 @@ class ToothGeometry:
     y_root: float
     y_bore: float
     half_pitch: float
+    r_m: float
+    half_pitch_rad: float
 
     def as_dict(self) -> dict[str, float]:
         """Scalar fields as floats (for reports); angles stay in radians."""
@@ -112,6 +114,7 @@ def derive(gear: GearData, rho_a, rho_f, gamma_rad, h_l1, h_l2, K,
         l1=l1, l2=l2, l3=l3, x_A=x_A, x_D=x_D,
         y_tip=t / 2.0 + h_f + h_a, y_pitch=t / 2.0 + h_f, y_root=t / 2.0, y_bore=-t / 2.0,
         half_pitch=math.pi * m / 2.0,
+        r_m=gear.neutral_radius_mm, half_pitch_rad=math.pi / gear.z_flexspline,
     )
 
 
@@ -130,6 +133,11 @@ def violations(g: ToothGeometry) -> dict[str, np.ndarray]:
         "concave arc length l3 - l2 > 0": np.asarray(g.l3 - g.l2),
         "top land half-width x_A > 0": np.asarray(g.x_A),
         "root point D before the slot centre pi m / 2": np.asarray(g.half_pitch - g.x_D),
+        # On the ring the teeth sit on the neutral circle, so the root land between two teeth
+        # is shorter than in the flat tooth frame: D must stay within pi / z1 of the axis.
+        "root point D before the slot centre on the ring (polar angle < pi / z1)":
+            np.asarray((g.half_pitch_rad - np.arctan2(g.x_D, g.r_m + g.y_root))
+                       * (g.r_m + g.y_root)),
     }
 
 

@@ -443,3 +443,22 @@ def test_tooth_depth_approximates_distance_near_the_flanks(tooth):
     # And the approximation is first-order exact: relative error below 2 % everywhere.
     big = np.abs(signed) > 1e-4
     assert np.all(err[big] / np.abs(signed[big]) < 0.02)
+
+
+def test_root_point_past_the_slot_centre_on_the_ring_is_not_a_tooth():
+    """D inside pi m / 2 in the flat tooth frame but past pi / z1 on the ring (found by the
+    random build sweep: the ring outline then intersects itself)."""
+    from hd_cad.design import Design, ToothVariables
+    from hd_cad.errors import NotAToothError
+    from hd_cad.profile import tooth_geometry
+
+    d = Design()
+    tooth = ToothVariables(0.7924962633433779, 0.7193932258498521, 11.458039115511252,
+                           0.029771545343746392, 0.03361546079365071, 1.1989659355834112)
+    with pytest.raises(NotAToothError, match="on the ring"):
+        tooth_geometry(d.gear, tooth)
+    # the flat-frame condition alone would have let it through
+    from hd_cad.profile import derive
+    flat = derive(d.gear, tooth.rho_a_mm, tooth.rho_f_mm, tooth.gamma_rad, tooth.h_l1_mm,
+                  tooth.h_l2_mm, tooth.K)
+    assert flat.x_D < flat.half_pitch

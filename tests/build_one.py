@@ -1,0 +1,48 @@
+"""Build one design's parts in a fresh process (used by test_build_sweep.py).
+
+    python tests/build_one.py DESIGN.toml
+
+Prints one JSON line: {"status": "ok", volumes...} or {"status": "error", "stage": ...,
+"message": ...} for an hd_cad error. Anything else (a traceback, a crash) is a bug.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from hd_cad.config import load_design
+from hd_cad.errors import HdCadError
+
+
+def main(path: str) -> None:
+    stage = "loading"
+    try:
+        design = load_design(path)
+        from hd_cad.cad import kernel
+        from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
+        from hd_cad.flexspline_section import ring_section
+        from hd_cad.profile import tooth_geometry
+        from hd_cad.rigid_section import rigid_gear_section
+
+        out = {"status": "ok"}
+        width = design.gear.face_width_mm
+        stage = "flexspline"
+        fs = flexspline_solid(design)
+        area = ring_section(design.gear, tooth_geometry(design.gear, design.tooth)).area()
+        out["flexspline"] = [kernel.volume(fs.wrapped), area * width]
+        stage = "rigid gear"
+        rg = rigid_gear_solid(design)
+        out["rigid_gear"] = [kernel.volume(rg.wrapped),
+                             rigid_gear_section(design).section.area() * width]
+        stage = "cam"
+        cam = wave_generator_cam_solid(design)
+        out["cam_valid"] = True
+        kernel.check_valid(cam.wrapped, "cam")
+    except HdCadError as err:
+        out = {"status": "error", "stage": stage, "message": str(err)}
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
