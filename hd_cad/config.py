@@ -23,6 +23,8 @@ from typing import Any, Callable, Mapping
 
 from .design import (
     FLANK_KINDS,
+    FLEXSPLINE_KINDS,
+    FlexsplineSpec,
     K_DEFINITIONS,
     METHODS,
     WAVE_TYPES,
@@ -186,6 +188,24 @@ _SCHEMA: dict[str, _Table] = {
         outer_diameter_mm=("float", _POS),
         flank=("str", _one_of(*FLANK_KINDS)),
         tolerance_mm=("float", _POS),
+        mounting_holes=("int", _ge(0)),
+        mounting_hole_diameter_mm=("float", _POS),
+        mounting_circle_diameter_mm=("float", _NONNEG),
+        chamfer_mm=("float", _NONNEG),
+    ),
+    "flexspline": _table(
+        FlexsplineSpec, False,
+        kind=("str", _one_of(*FLEXSPLINE_KINDS)),
+        n_sectors=("int", _ge(1)),
+        cup_length_mm=("float", _NONNEG),
+        cup_wall_thickness_mm=("float", _NONNEG),
+        diaphragm_thickness_mm=("float", _NONNEG),
+        hub_diameter_mm=("float", _NONNEG),
+        hub_thickness_mm=("float", _NONNEG),
+        hub_bore_diameter_mm=("float", _NONNEG),
+        bolt_circle_diameter_mm=("float", _NONNEG),
+        bolt_holes=("int", _ge(0)),
+        bolt_hole_diameter_mm=("float", _NONNEG),
     ),
 }
 

@@ -17,6 +17,7 @@ WAVE_TYPES: tuple[str, ...] = ("cosine", "elliptical")
 K_DEFINITIONS: tuple[str, ...] = ("slot/tooth", "tooth/slot")
 METHODS: tuple[str, ...] = ("ga", "de", "nsga2")
 FLANK_KINDS: tuple[str, ...] = ("bspline", "biarc")
+FLEXSPLINE_KINDS: tuple[str, ...] = ("ring", "cup")
 
 #: Names of the six design variables, in the order the optimiser uses.
 VARIABLES: tuple[str, ...] = ("rho_a_mm", "rho_f_mm", "gamma_deg", "h_l1_mm", "h_l2_mm", "K")
@@ -170,6 +171,13 @@ class RigidGearSpec:
     outer_diameter_mm: float | None = None
     flank: str = "bspline"
     tolerance_mm: float = 1.0e-3
+    #: Axial through holes on a circle between the root and the outer diameter (0: none);
+    #: a circle diameter of 0 puts them midway between the root circle and the outside.
+    mounting_holes: int = 12
+    mounting_hole_diameter_mm: float = 3.4
+    mounting_circle_diameter_mm: float = 0.0
+    #: 45-degree chamfer on both outer circular edges (0: none).
+    chamfer_mm: float = 0.3
 
     def check(self) -> None:
         """Raise :class:`HdCadError` naming the first bad value."""
@@ -189,6 +197,46 @@ class RigidGearSpec:
 
 
 @dataclass(frozen=True)
+class FlexsplineSpec:
+    """The flexspline's solid (a ``[flexspline]`` design table). Lengths in mm.
+
+    ``kind``: "ring" (the toothed ring and its wall) or "cup" (the toothed ring, face width
+    b, at the open end of a thin cylindrical wall of length ``cup_length_mm`` measured from
+    the diaphragm's inner face to the ring's far face, closed by a diaphragm with a hub,
+    a hub bore and bolt holes). A value of 0 means the default from common practice, in
+    proportion to the pitch diameter d = m z1 and the rim wall t: cup length 0.8 d, cup wall
+    0.7 t, diaphragm 2 x the cup wall, hub diameter 0.35 d, hub thickness 6 x the cup wall,
+    hub bore 0.12 d, bolt circle 0.25 d, 8 bolt holes of 0.035 d.
+    ``n_sectors``: sectors the toothed ring is glued from (must divide z1).
+    """
+
+    kind: str = "ring"
+    n_sectors: int = 20
+    cup_length_mm: float = 0.0
+    cup_wall_thickness_mm: float = 0.0
+    diaphragm_thickness_mm: float = 0.0
+    hub_diameter_mm: float = 0.0
+    hub_thickness_mm: float = 0.0
+    hub_bore_diameter_mm: float = 0.0
+    bolt_circle_diameter_mm: float = 0.0
+    bolt_holes: int = 8
+    bolt_hole_diameter_mm: float = 0.0
+
+    def resolved(self, gear: GearData) -> "FlexsplineSpec":
+        """A copy with every 0 replaced by its proportional default (mm)."""
+        d, t = gear.module_mm * gear.z_flexspline, gear.wall_thickness_mm
+        wall = self.cup_wall_thickness_mm or 0.7 * t
+        return replace(
+            self, cup_length_mm=self.cup_length_mm or 0.8 * d, cup_wall_thickness_mm=wall,
+            diaphragm_thickness_mm=self.diaphragm_thickness_mm or 2.0 * wall,
+            hub_diameter_mm=self.hub_diameter_mm or 0.35 * d,
+            hub_thickness_mm=self.hub_thickness_mm or 6.0 * wall,
+            hub_bore_diameter_mm=self.hub_bore_diameter_mm or 0.12 * d,
+            bolt_circle_diameter_mm=self.bolt_circle_diameter_mm or 0.25 * d,
+            bolt_hole_diameter_mm=self.bolt_hole_diameter_mm or 0.035 * d)
+
+
+@dataclass(frozen=True)
 class Design:
     """A complete design: what one TOML file holds."""
 
@@ -199,6 +247,7 @@ class Design:
     optimizer: OptimizerSettings = field(default_factory=OptimizerSettings)
     sensitivity: SensitivitySettings = field(default_factory=SensitivitySettings)
     rigid_gear: RigidGearSpec = field(default_factory=RigidGearSpec)
+    flexspline: FlexsplineSpec = field(default_factory=FlexsplineSpec)
 
     def with_tooth(self, tooth: ToothVariables) -> "Design":
         return replace(self, tooth=tooth)

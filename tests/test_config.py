@@ -20,6 +20,7 @@ from hd_cad.config import (
     load_design,
 )
 from hd_cad.design import (
+    FlexsplineSpec,
     RigidGearSpec,
     Bounds,
     Design,
@@ -160,7 +161,8 @@ NON_DEFAULT = Design(
         Bounds((1.3, 2.2), (1.25, 2.0), (5.5, 12.0), (0.0, 0.1), (0.01, 0.09), (1.0, 1.4)),
     ),
     sensitivity=SensitivitySettings(0.002, 3, (0.1, 0.2, 1.0, 1e-3, 2e-3, 0.1)),
-    rigid_gear=RigidGearSpec(0.0, 0.1, 0.08, 160.0, "biarc", 5e-4),
+    rigid_gear=RigidGearSpec(0.0, 0.1, 0.08, 160.0, "biarc", 5e-4, 6, 4.5, 120.0, 0.0),
+    flexspline=FlexsplineSpec("cup", 10, 70.0, 0.5, 1.1, 35.0, 5.0, 12.0, 24.0, 6, 3.0),
 )
 
 
@@ -386,6 +388,8 @@ OUT_OF_RANGE = [
     ("sensitivity.n_steps", 2),
     ("rigid_gear.backlash_mm", -0.01), ("rigid_gear.outer_diameter_mm", 0.0),
     ("rigid_gear.flank", "nurbs"), ("rigid_gear.tolerance_mm", 0.0),
+    ("rigid_gear.mounting_holes", -1), ("flexspline.kind", "bellows"),
+    ("flexspline.n_sectors", 0), ("flexspline.cup_length_mm", -5.0),
     ("sensitivity.span", [0.05, 0.05, 0.0, 0.004, 0.004, 0.05]),
     ("sensitivity.span", [0.05, -0.05, 0.2, 0.004, 0.004, 0.05]),
 ]

@@ -124,10 +124,13 @@ def wave_generator_cam_solid(design: Design, *, width_mm: float | None = None,
 
 
 def rigid_gear_solid(design: Design, *, n_sectors: int = DEFAULT_SECTORS,
-                     check: bool = True) -> Solid:
+                     check: bool = True, section=None) -> Solid:
     """The internal rigid gear: its tooth spaces are the region the flexspline tooth sweeps
     (:func:`hd_cad.rigid_section.rigid_gear_section`, default ``RigidGearSpec``), glued
     from ``n_sectors`` sectors, face width ``design.gear.face_width_mm``, axis +Z from z = 0.
+
+    ``section``: a :class:`~hd_cad.rigid_section.RigidSection` already computed for the
+    design (saves solving the conjugate again).
 
     Raises:
         HdCadError: no usable conjugate flank. CadError: the kernel failed.
@@ -135,6 +138,6 @@ def rigid_gear_solid(design: Design, *, n_sectors: int = DEFAULT_SECTORS,
     from ..rigid_section import rigid_gear_section
     from ..rigid_section import sector_sections as rigid_sectors
 
-    rs = rigid_gear_section(design)
+    rs = section if section is not None else rigid_gear_section(design)
     sections = [rs.section] if n_sectors == 1 else rigid_sectors(rs, n_sectors)
     return ring_solid(sections, design.gear.face_width_mm, name="rigid_gear", check=check)

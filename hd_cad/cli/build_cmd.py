@@ -9,8 +9,6 @@ PARTS: tuple[str, ...] = ("flexspline", "rigid_gear", "wave_generator")
 FORMATS: tuple[str, ...] = ("step", "stl", "dxf")
 #: STL chord tolerance (mm, absolute) unless --stl-tolerance says otherwise.
 STL_TOLERANCE_MM = 0.01
-#: Sectors each ring is glued from (fast STEP import, see the README).
-N_SECTORS = 20
 
 
 def _choices(allowed: tuple[str, ...], option: str):
@@ -44,27 +42,25 @@ def add_args(p: argparse.ArgumentParser) -> None:
 
 
 def build_parts(design, parts: tuple[str, ...], log=print) -> dict:
-    """The requested parts: {name: (whole section, sectors it is built from, solid, info)}."""
-    from ..cad.parts import ring_solid
+    """The requested parts: {name: (transverse section, solid, info)}."""
+    from ..cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
     from ..cam_section import cam_outline
     from ..flexspline_section import ring_section
-    from ..flexspline_section import sector_sections as flexspline_sectors
     from ..profile import tooth_geometry
-    from ..rigid_section import rigid_gear_section, sector_sections
+    from ..rigid_section import rigid_gear_section
 
     out = {}
     width = design.gear.face_width_mm
     for name in parts:
         t0 = time.perf_counter()
         if name == "flexspline":
-            g = tooth_geometry(design.gear, design.tooth)
-            whole = ring_section(design.gear, g)
-            sections = flexspline_sectors(design.gear, g, N_SECTORS)
-            info = {}
+            whole = ring_section(design.gear, tooth_geometry(design.gear, design.tooth))
+            solid = flexspline_solid(design)
+            info = {"kind": design.flexspline.kind}
         elif name == "rigid_gear":
             rs = rigid_gear_section(design)
             whole = rs.section
-            sections = sector_sections(rs, N_SECTORS)
+            solid = rigid_gear_solid(design, section=rs)
             info = dict(worst_flank_deviation_mm=rs.worst_deviation_mm,
                         worst_conjugate_deviation_mm=rs.worst_conjugate_deviation_mm,
                         flank=rs.spec.flank, backlash_mm=rs.spec.backlash_mm,
@@ -73,17 +69,22 @@ def build_parts(design, parts: tuple[str, ...], log=print) -> dict:
         else:
             cam = cam_outline(design, design.wave_generator.bearing_radial_thickness_mm)
             whole = cam.section
-            sections = [whole]
+            solid = wave_generator_cam_solid(design)
             info = dict(worst_outline_deviation_mm=cam.worst_deviation_mm,
                         major_radius_mm=cam.major_radius_mm, minor_radius_mm=cam.minor_radius_mm,
                         offset_from_neutral_line_mm=cam.offset_mm)
-        solid = ring_solid(sections, width, name=name)
         area = whole.area()
-        info.update(section_area_mm2=area, expected_volume_mm3=area * width,
-                    build_s=time.perf_counter() - t0)
+        info.update(section_area_mm2=area, expected_volume_mm3=expected_volume_mm3(
+            design, name, solid_section_area=area), build_s=time.perf_counter() - t0)
         log(f"hd-cad build: {name} built ({info['build_s']:.2f} s)")
-        out[name] = (whole, sections, solid, info)
+        out[name] = (whole, solid, info)
     return out
+
+
+def expected_volume_mm3(design, name: str, solid_section_area: float) -> float:
+    """The volume a part must have, computed without the kernel: the transverse section's
+    exact area times the face width (a cup or chamfers add their own analytic terms)."""
+    return solid_section_area * design.gear.face_width_mm
 
 
 def run(args, stage, design, log=print) -> dict:
@@ -95,7 +96,7 @@ def run(args, stage, design, log=print) -> dict:
     built = build_parts(design, tuple(args.parts), log)
     summary = {"stl_tolerance_mm": args.stl_tolerance, "formats": list(args.formats),
                "parts": {}}
-    for name, (_, _, solid, info) in built.items():
+    for name, (_, solid, info) in built.items():
         info["volume_mm3"] = kernel.volume(solid.wrapped)
         info["volume_rel_error"] = info["volume_mm3"] / info["expected_volume_mm3"] - 1.0
         t0 = time.perf_counter()
@@ -106,7 +107,7 @@ def run(args, stage, design, log=print) -> dict:
         info["write_s"] = time.perf_counter() - t0
         summary["parts"][name] = info
     if "step" in args.formats and len(built) > 1:
-        export_assembly_step({n: b[2] for n, b in built.items()}, stage.path("assembly.step"))
+        export_assembly_step({n: b[1] for n, b in built.items()}, stage.path("assembly.step"))
     if "dxf" in args.formats:   # the whole outlines, without the sector cuts
         layers = {n: b[0] for n, b in built.items()}
         summary["dxf_entities"] = section_to_dxf(layers, stage.path("profiles.dxf"))
