@@ -50,7 +50,6 @@ def build_parts(design, parts: tuple[str, ...], log=print) -> dict:
     from ..rigid_section import rigid_gear_section
 
     out = {}
-    width = design.gear.face_width_mm
     for name in parts:
         t0 = time.perf_counter()
         if name == "flexspline":
