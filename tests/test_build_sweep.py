@@ -17,7 +17,7 @@ from hd_cad.design import VARIABLES, Design
 
 pytest.importorskip("build123d")
 
-N_DESIGNS = 10
+N_DESIGNS = 50
 TIMEOUT_S = 120
 SCRIPT = Path(__file__).with_name("build_one.py")
 
