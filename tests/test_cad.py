@@ -549,9 +549,14 @@ def test_rigid_gear_part_in_both_front_ends():
     from hd_cad.cad.cadquery_plugin import rigid_gear
     from hd_cad.rigid_section import rigid_gear_section
 
-    expected = rigid_gear_section(DESIGN).section.area() * DESIGN.gear.face_width_mm
+    rs = rigid_gear_section(DESIGN)
+    expected = rs.section.area() * DESIGN.gear.face_width_mm
     part = RigidGear(DESIGN)
     assert len(kernel.solids(part.wrapped)) == 1
+    # 202 tooth spaces: every B-spline flank piece is one extruded face
+    from collections import Counter
+    kinds = Counter(k for k, _, _ in kernel.face_kinds(part.wrapped))
+    assert kinds["extrusion"] == DESIGN.gear.z_rigid * rs.items_per_space["BSpline"]
     kernel.check_valid(part.wrapped, "rigid gear")
     assert kernel.volume(part.wrapped) == pytest.approx(expected, rel=1e-6)
     with BuildPart() as bp:
