@@ -70,7 +70,7 @@ def _quarter(design: Design, a: float, b: float, offset: float, n: int):
     span = s[-1]
     spline = make_interp_spline(s / span, pts, k=3,
                                 bc_type=([(1, tan[0] * span)], [(1, tan[-1] * span)]))
-    return BSpline(tuple(map(tuple, spline.c)), tuple(spline.t), 3), spline, phi
+    return BSpline(tuple(map(tuple, spline.c)), tuple(spline.t), 3), spline
 
 
 def cam_outline(design: Design, bearing_radial_thickness_mm: float,
@@ -88,7 +88,7 @@ def cam_outline(design: Design, bearing_radial_thickness_mm: float,
     worst = 0.0
     for q in range(4):
         a, b = q * math.pi / 2.0, (q + 1) * math.pi / 2.0
-        prim, spline, _ = _quarter(design, a, b, offset, n_per_quarter)
+        prim, spline = _quarter(design, a, b, offset, n_per_quarter)
         items.append(prim)
         # deviation: exact points on a denser grid against the spline's nearest parameter
         fine = np.linspace(a, b, 4 * n_per_quarter)
