@@ -21,7 +21,7 @@ from pathlib import Path
 
 from hd_cad.cad import kernel
 from hd_cad.cad.export import export_step, export_stl, import_step
-from hd_cad.cad.parts import flexspline_solid, ring_solid, wave_generator_cam_solid
+from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
 from hd_cad.config import load_default_design
 
 STL_TOLERANCE_MM = 0.01
@@ -71,13 +71,10 @@ HEADER = (f"{'part':<28} {'build':>6} {'check':>6} {'STEP':>6} {'import':>7} {'S
 
 
 def _rigid_gear(design):
-    """(section seconds, sector sections) of the rigid gear, or None if not available."""
-    try:
-        from hd_cad.rigid_section import rigid_gear_section, sector_sections
-    except ImportError:
-        return None
+    """(section seconds, the rigid section) of the rigid gear."""
+    from hd_cad.rigid_section import rigid_gear_section
     rs, t = _timed(lambda: rigid_gear_section(design))
-    return t, sector_sections(rs, 20)
+    return t, rs
 
 
 def _peers(out: Path, width: float) -> list[dict]:
@@ -122,12 +119,9 @@ def main(argv: list[str] | None = None) -> None:
             _pipeline("wave_generator_cam",
                       lambda: wave_generator_cam_solid(design, check=False), out),
         ]
-        rigid = _rigid_gear(design)
-        if rigid is not None:
-            t_section, sectors = rigid
-            rows.append(_pipeline("rigid_gear (20 sectors)",
-                                  lambda: ring_solid(sectors, width, name="rigid_gear",
-                                                     check=False), out))
+        t_section, rs = _rigid_gear(design)
+        rows.append(_pipeline("rigid_gear (20 sectors)",
+                              lambda: rigid_gear_solid(design, section=rs, check=False), out))
         peers = [] if args.no_peers else _peers(out, width)
         print(f"hd_cad CAD benchmark (seconds; STL at {STL_TOLERANCE_MM} mm; build excludes "
               "the check)")
@@ -140,19 +134,15 @@ def main(argv: list[str] | None = None) -> None:
             return r["build"] + r["check"] + r["step"] + r["stl"]
 
         print()
-        if rigid is not None:
-            both = total(flex) + total(rows[3]) + t_section
-            print(f"target: flexspline + rigid gear built, checked, STEP + STL: {both:.2f} s "
-                  f"(rigid 2D section {t_section:.2f} s included) -> "
-                  f"{'OK' if both <= 10 else 'MISSED'} (<= 10 s)")
-            imports = [flex["import"], rows[3]["import"]]
-        else:
-            print(f"target: flexspline built, checked, STEP + STL: {total(flex):.2f} s "
-                  "(rigid gear not available: hd_cad.rigid_section missing)")
-            imports = [flex["import"]]
+        both = total(flex) + total(rows[3]) + t_section
+        print(f"target: flexspline + rigid gear built, checked, STEP + STL: {both:.2f} s "
+              f"(rigid 2D section {t_section:.2f} s included) -> "
+              f"{'OK' if both <= 10 else 'MISSED'} (<= 10 s)")
+        imports = [flex["import"], rows[3]["import"]]
         print(f"target: STEP re-import <= 3 s each: "
               f"{', '.join(f'{t:.2f}' for t in imports)} s -> "
               f"{'OK' if max(imports) <= 3 else 'MISSED'}")
+
         def written(r):
             return r["build"] + r["check"] + r["step"]
 

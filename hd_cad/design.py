@@ -161,7 +161,9 @@ class RigidGearSpec:
     ``backlash_mm``: circumferential opening of each space on the pitch circle m z2 / 2;
     ``tip_clearance_mm``: radial gap of the rigid tip circle over the outermost flexspline
     root land; ``root_clearance_mm``: radial gap of the rigid root circle over the outermost
-    flexspline tip; ``outer_diameter_mm``: None means m (z2 + 10); ``flank``: "bspline" or
+    flexspline tip; ``outer_diameter_mm``: None means the smallest whole-millimetre diameter,
+    at least m (z2 + 10), that holds the mounting holes, their walls and the chamfer (112 mm
+    for the paper's case); ``flank``: "bspline" or
     "biarc"; ``tolerance_mm``: the largest deviation of a flank from its points.
     """
 
@@ -194,6 +196,17 @@ class RigidGearSpec:
                                                        and self.outer_diameter_mm > 0.0):
             raise HdCadError(f"rigid_gear.outer_diameter_mm = {self.outer_diameter_mm}: "
                              "must be > 0")
+        n = self.mounting_holes
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise HdCadError(f"rigid_gear.mounting_holes = {n!r}: must be a whole number >= 0")
+        if not (math.isfinite(self.mounting_hole_diameter_mm)
+                and self.mounting_hole_diameter_mm > 0.0):
+            raise HdCadError(f"rigid_gear.mounting_hole_diameter_mm = "
+                             f"{self.mounting_hole_diameter_mm}: must be > 0")
+        for name in ("mounting_circle_diameter_mm", "chamfer_mm"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise HdCadError(f"rigid_gear.{name} = {v}: must be >= 0")
 
 
 @dataclass(frozen=True)

@@ -47,7 +47,22 @@ G1 chain of arcs and lines (``flank="biarc"``), within ``tolerance_mm`` of its
 (backlash-rotated) points. A space is: the right flank from the tip circle up, the root
 wall, the root arc, the mirrored left side reversed, then the tip arc to the next space; the
 z2 spaces by rotation through 2 pi k / z2. The toothed loop runs counter-clockwise; the
-section is the annulus between it and the outer circle (two arcs).
+section is the annulus between it and the outer circle (two arcs), less the mounting holes.
+
+**Outer diameter, mounting holes, chamfer** (``[rigid_gear]``): ``mounting_holes`` axial
+through holes (:class:`~hd_cad.geometry2d.Circle`) of ``mounting_hole_diameter_mm``, evenly
+spaced on the mounting circle (diameter ``mounting_circle_diameter_mm``; 0: midway between
+the root circle and the outer circle), hole 0 on +Y2 (the centre line of tooth space 0), so
+the section stays mirror-symmetric about Y2. Each hole keeps at least :data:`MIN_WALL_MM` to
+the root circle, to the inner edge of the outer chamfer (outer radius minus ``chamfer_mm``:
+a hole never cuts the chamfer, so its volume stays exact) and to its neighbours. Without an
+``outer_diameter_mm`` the outer diameter is m (z2 + 10), or, if that cannot hold the holes,
+the smallest whole number of millimetres that can (:func:`outer_radius_mm`; 112 mm for the
+paper case, whose root circle is 101.9 mm across: m (z2 + 10) = 106 mm leaves a 2 mm wall
+for 3.4 mm holes). The 45-degree chamfer on both outer circular edges is a solid feature
+(:func:`hd_cad.cad.parts.rigid_gear_solid`); it removes :func:`chamfer_volume_mm3`, exactly
+2 (c^2 / 2) 2 pi (R - c / 3) by Pappus, and must leave the wall :data:`MIN_WALL_MM` above
+the root circle and less than half the face width.
 """
 
 from __future__ import annotations
@@ -63,13 +78,18 @@ from .biarc import end_tangent, fit_biarcs, fit_bspline, start_tangent
 from .conjugate import ConjugatePoints, cut_depth, solve
 from .design import FLANK_KINDS, Design, RigidGearSpec  # noqa: F401  (re-exported)
 from .errors import HdCadError
-from .geometry2d import Arc, BSpline, Line, Loop, Primitive, Section
+from .geometry2d import Arc, BSpline, Circle, Line, Loop, Primitive, Section
 from .kinematics import meshing, meshing_d_phi, poses, to_frame2
 from .profile import SEGMENTS, ToothGeometry, sample_segment, tooth_geometry
 from .wave import make_wave_generator
 
 CONJUGATE, TIP_PATH = "conjugate", "tip path"
 _PHI = (-math.pi / 2.0, math.pi / 2.0)
+
+#: Least wall (mm) a mounting hole keeps to the root circle, to the outer chamfer's inner
+#: edge and to its neighbours, and the least wall the chamfer leaves above the root circle;
+#: also the least distance from a hole to a sector cut line (:func:`sector_sections`).
+MIN_WALL_MM = 0.5
 
 
 @dataclass(frozen=True)
@@ -113,7 +133,8 @@ class FlankBoundary:
 class RigidSection:
     """The rigid gear's section and how well its flanks hold the points.
 
-    ``section``: outer circle (two arcs) with the toothed loop as its hole;
+    ``section``: outer circle (two arcs) with the toothed loop as its first hole and the
+    mounting holes (circles) after it;
     ``worst_deviation_mm``: largest distance of a flank point (real conjugate, inserted and
     tip-path points, after the backlash rotation) from the fitted flank;
     ``worst_conjugate_deviation_mm`` / ``worst_tip_path_deviation_mm``: the same per kind;
@@ -140,10 +161,18 @@ class RigidSection:
     outer_radius_mm: float
     backlash_rad: float
     boundary: FlankBoundary
+    #: the mounting holes (also ``section.holes[1:]``) and the radius of their circle
+    mounting_holes: tuple[Circle, ...] = ()
+    mounting_radius_mm: float = 0.0
 
     @property
     def toothed_loop(self) -> Loop:
         return self.section.holes[0]
+
+    @property
+    def chamfer_volume_mm3(self) -> float:
+        """Volume the two outer chamfers remove from the prism (Pappus, exact)."""
+        return pappus_chamfer_volume_mm3(self.spec.chamfer_mm, self.outer_radius_mm)
 
 
 # --------------------------------------------------------------------------- flank geometry
@@ -588,6 +617,123 @@ def _fit(pts, tan, spec: RigidGearSpec):
     return f.items, f.worst_deviation_mm
 
 
+def pappus_chamfer_volume_mm3(chamfer_mm: float, outer_radius_mm: float) -> float:
+    """Volume removed by 45-degree chamfers of leg ``chamfer_mm`` on both circular edges of
+    a cylinder of radius ``outer_radius_mm``: each is a right triangle of area c^2 / 2
+    whose centroid runs round the circle of radius R - c / 3 (Pappus), so
+    2 (c^2 / 2) 2 pi (R - c / 3)."""
+    c = float(chamfer_mm)
+    return 2.0 * math.pi * c * c * (float(outer_radius_mm) - c / 3.0)
+
+
+def _min_outer_radius(spec: RigidGearSpec, gear, r_root: float) -> float:
+    """The outer radius a design without ``outer_diameter_mm`` gets: m (z2 + 10) / 2, or
+    the smallest whole-millimetre diameter that holds the mounting holes with their walls
+    and the chamfer."""
+    r0 = gear.module_mm * (gear.z_rigid + 10) / 2.0
+    if spec.mounting_holes == 0:
+        return r0
+    d, w, c = spec.mounting_hole_diameter_mm, MIN_WALL_MM, spec.chamfer_mm
+    if spec.mounting_circle_diameter_mm > 0.0:
+        need = spec.mounting_circle_diameter_mm / 2.0 + d / 2.0 + w + c
+    else:   # midway: (R - r_root) / 2 >= d / 2 + w + c
+        need = r_root + d + 2.0 * w + 2.0 * c
+    return max(r0, math.ceil(2.0 * need - 1e-9) / 2.0)
+
+
+def root_radius_mm(design: Design, spec: RigidGearSpec | None = None) -> float:
+    """The rigid root circle's radius (the largest radius of the flexspline tip land over
+    the meshing cycle plus ``root_clearance_mm``), without solving the conjugate."""
+    spec = spec or design.rigid_gear
+    kin = _Kin(design)
+    return kin.max_radius(float(kin.g.x_A), float(kin.g.y_tip)) + spec.root_clearance_mm
+
+
+def outer_radius_mm(design: Design, spec: RigidGearSpec | None = None,
+                    root_radius: float | None = None) -> float:
+    """The rigid gear's outer radius: ``outer_diameter_mm / 2``, or without it m (z2 + 10)
+    / 2 enlarged to the smallest whole-millimetre diameter that holds the mounting holes
+    (see the module notes). ``root_radius``: the root circle's, if known."""
+    spec = spec or design.rigid_gear
+    if spec.outer_diameter_mm is not None:
+        return spec.outer_diameter_mm / 2.0
+    if spec.mounting_holes == 0:
+        return _min_outer_radius(spec, design.gear, 0.0)
+    r_root = root_radius if root_radius is not None else root_radius_mm(design, spec)
+    return _min_outer_radius(spec, design.gear, r_root)
+
+
+def chamfer_volume_mm3(design: Design, spec: RigidGearSpec | None = None) -> float:
+    """Volume the outer chamfers remove from the rigid gear's prism (exact, no kernel and
+    no conjugate solve): :func:`pappus_chamfer_volume_mm3` at :func:`outer_radius_mm`."""
+    spec = spec or design.rigid_gear
+    if spec.chamfer_mm == 0.0:
+        return 0.0
+    return pappus_chamfer_volume_mm3(spec.chamfer_mm, outer_radius_mm(design, spec))
+
+
+def _check_chamfer(spec: RigidGearSpec, r_root: float, r_out: float, width: float) -> None:
+    c = spec.chamfer_mm
+    if c == 0.0:
+        return
+    if r_out - c - r_root < MIN_WALL_MM:
+        raise HdCadError(
+            f"rigid_gear.chamfer_mm = {c}: larger than the ring: it must leave at least "
+            f"{MIN_WALL_MM} mm of the {r_out - r_root:.4f} mm wall between the root circle "
+            f"(diameter {2 * r_root:.4f} mm) and the outside (diameter {2 * r_out:.4f} mm), "
+            f"so at most {max(r_out - r_root - MIN_WALL_MM, 0.0):.4f} mm")
+    if not 2.0 * c < width:
+        raise HdCadError(f"rigid_gear.chamfer_mm = {c}: the chamfers of both outer edges "
+                         f"must together be narrower than the face width {width} mm")
+
+
+def _mounting_holes(spec: RigidGearSpec, r_root: float,
+                    r_out: float) -> tuple[tuple[Circle, ...], float]:
+    """The mounting holes (hole 0 on +Y2) and their circle's radius, checked to fit."""
+    n = spec.mounting_holes
+    if n == 0:
+        return (), 0.0
+    d, w, c = spec.mounting_hole_diameter_mm, MIN_WALL_MM, spec.chamfer_mm
+    rh = d / 2.0
+    r_in = r_out - c                      # where the chamfer begins on the end faces
+    explicit = spec.mounting_circle_diameter_mm > 0.0
+    r_m = spec.mounting_circle_diameter_mm / 2.0 if explicit else 0.5 * (r_root + r_out)
+    where = (f"the root circle (diameter {2 * r_root:.4f} mm) and the outside (diameter "
+             f"{2 * r_out:.4f} mm" + (f", {c} mm chamfer)" if c else ")"))
+    if explicit and not r_root < r_m < r_in:
+        raise HdCadError(f"rigid_gear.mounting_circle_diameter_mm = "
+                         f"{spec.mounting_circle_diameter_mm}: must lie between {where}")
+    inner, outer = r_m - rh - r_root, r_in - (r_m + rh)
+    if min(inner, outer) < w:
+        if inner >= w and r_out - (r_m + rh) >= w:     # they would fit but for the chamfer
+            raise HdCadError(
+                f"rigid_gear.chamfer_mm = {c}: the chamfer reaches within {outer:.4f} mm of "
+                f"the mounting holes (diameter {d} mm on the {2 * r_m:.4f} mm circle); at "
+                f"least {w} mm is needed, so a chamfer of at most "
+                f"{r_out - r_m - rh - w:.4f} mm")
+        d_max = 2.0 * (min(r_m - r_root, r_in - r_m) - w)
+        raise HdCadError(
+            f"rigid_gear.mounting_hole_diameter_mm = {d}: the holes do not fit on the "
+            f"mounting circle (diameter {2 * r_m:.4f} mm) between {where}: they leave "
+            f"{min(inner, outer):.4f} mm of wall where at least {w} mm is needed; holes of at "
+            f"most {max(d_max, 0.0):.4f} mm fit there (or enlarge "
+            "rigid_gear.outer_diameter_mm)")
+    if n >= 2:
+        gap = 2.0 * r_m * math.sin(math.pi / n) - d
+        if gap < w:
+            q = (d + w) / (2.0 * r_m)
+            n_max = math.floor(math.pi / math.asin(q) + 1e-9) if q < 1.0 else 1
+            raise HdCadError(
+                f"rigid_gear.mounting_holes = {n}: {n} holes of diameter {d} mm on the "
+                f"{2 * r_m:.4f} mm circle overlap or leave {gap:.4f} mm between neighbours "
+                f"where at least {w} mm is needed; at most {n_max} fit")
+    holes = []
+    for j in range(n):
+        a = math.pi / 2.0 + 2.0 * math.pi * j / n
+        holes.append(Circle((r_m * math.cos(a), r_m * math.sin(a)), rh))
+    return tuple(holes), r_m
+
+
 def rigid_gear_section(design: Design, spec: RigidGearSpec | None = None,
                        points: ConjugatePoints | None = None) -> RigidSection:
     """The rigid gear's transverse section for ``design`` (``points``: a precomputed
@@ -595,6 +741,14 @@ def rigid_gear_section(design: Design, spec: RigidGearSpec | None = None,
     spec = spec or design.rigid_gear
     spec.check()
     gear = design.gear
+    # the outside, the chamfer and the holes first (cheap: the root circle needs no solve)
+    r_root = root_radius_mm(design, spec)
+    r_out = outer_radius_mm(design, spec, r_root)
+    if not r_out > r_root:
+        raise HdCadError(f"rigid_gear.outer_diameter_mm = {2 * r_out}: must exceed the root "
+                         f"diameter {2 * r_root:.6f} mm")
+    _check_chamfer(spec, r_root, r_out, gear.face_width_mm)
+    holes, r_mount = _mounting_holes(spec, r_root, r_out)
     fb = flank_boundary(design, spec, points)
     z2 = gear.z_rigid
     delta = spec.backlash_mm / (2.0 * gear.rigid_pitch_radius_mm)
@@ -629,23 +783,18 @@ def rigid_gear_section(design: Design, spec: RigidGearSpec | None = None,
     loop_items: list[Primitive] = []
     for k in range(z2):
         loop_items.extend(p.transformed(k * pitch) for p in one)
-    r_out = (spec.outer_diameter_mm / 2.0 if spec.outer_diameter_mm is not None
-             else gear.module_mm * (z2 + 10) / 2.0)
-    if not r_out > fb.root_radius_mm:
-        raise HdCadError(f"rigid_gear.outer_diameter_mm = {2 * r_out}: must exceed the root "
-                         f"diameter {2 * fb.root_radius_mm:.6f} mm")
     outer = Loop((Arc((0.0, 0.0), r_out, 0.0, math.pi),
                   Arc((0.0, 0.0), r_out, math.pi, math.pi)))
     flank_pts = _rotate_pts(fb.points, -delta)
     return RigidSection(
-        section=Section(outer, (Loop(tuple(loop_items)),)), spec=spec,
+        section=Section(outer, (Loop(tuple(loop_items)),) + holes), spec=spec,
         worst_deviation_mm=max(worst.values()), worst_conjugate_deviation_mm=worst[CONJUGATE],
         worst_tip_path_deviation_mm=worst[TIP_PATH], n_flank_points=len(flank_pts),
         flank_points=flank_pts, conjugate_points=np.vstack(conj), right_flank=tuple(right),
         space_items=tuple(one), items_per_space=Loop(tuple(one)).counts(),
         tip_radius_mm=fb.tip_radius_mm, root_radius_mm=fb.root_radius_mm,
         outer_radius_mm=r_out,
-        backlash_rad=delta, boundary=fb)
+        backlash_rad=delta, boundary=fb, mounting_holes=holes, mounting_radius_mm=r_mount)
 
 
 def _reverse(p: Primitive) -> Primitive:
@@ -659,11 +808,60 @@ def _reverse(p: Primitive) -> Primitive:
                    p.degree)
 
 
+def _cut_clears_holes(angle: float, holes: tuple[Circle, ...]) -> bool:
+    """True if the radial cut at polar ``angle`` passes every hole by MIN_WALL_MM."""
+    for h in holes:
+        r = math.hypot(*h.center)
+        da = math.remainder(math.atan2(h.center[1], h.center[0]) - angle, 2.0 * math.pi)
+        if abs(da) < math.pi / 2.0 and r * abs(math.sin(da)) < h.radius + MIN_WALL_MM:
+            return False
+    return True
+
+
+def _sector_bounds(rs: RigidSection, n_sectors: int, z2: int, cut_angle) -> list[int]:
+    """The tooth indices k of the cuts (through the tip middle before space k): spread as
+    evenly as possible, each moved to the nearest k whose cut clears the mounting holes."""
+    ideal = [int(k) for k in np.round(np.linspace(0, z2, n_sectors + 1)).astype(int)]
+    holes = rs.mounting_holes
+    if not holes:
+        return ideal
+
+    def nearest(target: int, lo: int, hi: int) -> int | None:
+        """The k in (lo, hi) nearest ``target`` whose cut clears the holes."""
+        for step in range(z2):
+            for k in ((target,) if step == 0 else (target - step, target + step)):
+                if lo < k < hi and _cut_clears_holes(cut_angle(k), holes):
+                    return k
+        return None
+
+    first = nearest(0, -z2 // 2 - 1, z2 // 2 + 1)
+    bounds = [first] if first is not None else []
+    for target in ideal[1:-1]:
+        if not bounds:
+            break
+        k = nearest(first + target, bounds[-1], first + z2)
+        if k is None:
+            bounds = []
+            break
+        bounds.append(k)
+    if not bounds:
+        raise HdCadError(
+            f"n_sectors = {n_sectors}: the sector cuts cannot all pass the "
+            f"{len(holes)} mounting holes by {MIN_WALL_MM} mm (each sector must hold its "
+            "holes whole); use fewer sectors")
+    return bounds + [first + z2]
+
+
 def sector_sections(rs: RigidSection, n_sectors: int) -> list[Section]:
     """The ring cut into ``n_sectors`` sectors along radial lines through the middles of
     rigid tooth tips; the spaces are shared out as evenly as possible (z2 = 202 has no
-    divisor near 20, so sizes may differ by one). Each sector is one counter-clockwise loop:
-    outer arc, radial cut in, the toothed boundary backwards, radial cut out. The sectors'
+    divisor near 20, so sizes may differ by one), except that a cut which would pass
+    within :data:`MIN_WALL_MM` of a mounting hole moves to the nearest tooth tip clear of
+    the holes: the first cut to the nearest clear tip, the others keeping their spacing from
+    it where they can (for the default 12 holes and 20 sectors every cut turns back by one
+    tooth, one of them by two, and the sizes stay 10 and 11). Each sector is one
+    counter-clockwise loop: outer arc, radial cut in, the toothed boundary backwards,
+    radial cut out, with the mounting holes it holds whole as its holes. The sectors'
     areas add up to the ring's; a solid glued from sectors imports far faster from STEP
     than one bounded by a single huge wire."""
     items = rs.space_items
@@ -677,21 +875,34 @@ def sector_sections(rs: RigidSection, n_sectors: int) -> list[Section]:
     second_half = Arc(tip.center, tip.radius, tip.theta0 + half, half)
     body = items[:-1]
     r_out = rs.outer_radius_mm
-    bounds = np.round(np.linspace(0, z2, n_sectors + 1)).astype(int)
+
+    def cut_angle(k: int) -> float:                   # polar angle of the cut before space k
+        return second_half.theta0 + (k - 1) * pitch
+
+    bounds = _sector_bounds(rs, n_sectors, z2, cut_angle)
+    hole_angles = [math.atan2(h.center[1], h.center[0]) for h in rs.mounting_holes]
+    placed = [0] * len(hole_angles)
     out = []
     for k0, k1 in zip(bounds[:-1], bounds[1:]):
         curve: list[Primitive] = [second_half.transformed((k0 - 1) * pitch)]
         for k in range(k0, k1):
             curve.extend(p.transformed(k * pitch) for p in body)
             curve.append((tip if k < k1 - 1 else first_half).transformed(k * pitch))
-        a0 = second_half.theta0 + (k0 - 1) * pitch         # polar angle of the cuts
+        a0 = cut_angle(k0)                            # polar angles of the cuts
         a1 = first_half.theta0 + half + (k1 - 1) * pitch
         o0 = (r_out * math.cos(a0), r_out * math.sin(a0))
         o1 = (r_out * math.cos(a1), r_out * math.sin(a1))
         loop = [Arc((0.0, 0.0), r_out, a0, a1 - a0), Line(o1, curve[-1].end)]
         loop.extend(_reverse(p) for p in reversed(curve))
         loop.append(Line(curve[0].start, o0))
-        out.append(Section(Loop(tuple(loop))))
+        mine = []
+        for j, a in enumerate(hole_angles):
+            if (a - a0) % (2.0 * math.pi) < a1 - a0:
+                mine.append(rs.mounting_holes[j])
+                placed[j] += 1
+        out.append(Section(Loop(tuple(loop)), tuple(mine)))
+    if any(n != 1 for n in placed):       # cannot happen: the cuts clear every hole
+        raise HdCadError(f"mounting holes shared out to the sectors {placed} times")
     return out
 
 

@@ -21,20 +21,22 @@ def main(path: str) -> None:
         design = load_design(path)
         from hd_cad.cad import kernel
         from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
+        from hd_cad.cli.build_cmd import expected_volume_mm3
         from hd_cad.flexspline_section import ring_section
         from hd_cad.profile import tooth_geometry
         from hd_cad.rigid_section import rigid_gear_section
 
         out = {"status": "ok"}
-        width = design.gear.face_width_mm
         stage = "flexspline"
         fs = flexspline_solid(design)
         area = ring_section(design.gear, tooth_geometry(design.gear, design.tooth)).area()
-        out["flexspline"] = [kernel.volume(fs.wrapped), area * width]
+        out["flexspline"] = [kernel.volume(fs.wrapped),
+                             expected_volume_mm3(design, "flexspline", area)]
         stage = "rigid gear"
-        rg = rigid_gear_solid(design)
+        rs = rigid_gear_section(design)
+        rg = rigid_gear_solid(design, section=rs)
         out["rigid_gear"] = [kernel.volume(rg.wrapped),
-                             rigid_gear_section(design).section.area() * width]
+                             expected_volume_mm3(design, "rigid_gear", rs.section.area())]
         stage = "cam"
         cam = wave_generator_cam_solid(design)
         out["cam_valid"] = True

@@ -550,7 +550,7 @@ def test_rigid_gear_part_in_both_front_ends():
     from hd_cad.rigid_section import rigid_gear_section
 
     rs = rigid_gear_section(DESIGN)
-    expected = rs.section.area() * DESIGN.gear.face_width_mm
+    expected = rs.section.area() * DESIGN.gear.face_width_mm - rs.chamfer_volume_mm3
     part = RigidGear(DESIGN)
     assert len(kernel.solids(part.wrapped)) == 1
     # 202 tooth spaces: every B-spline flank piece is one extruded face

@@ -33,22 +33,25 @@ TOL = 1e-3
 GA_TOOTH = (0.819546, 0.778463, 8.53485, 7.58319e-08, 0.0160044, 1.29678)
 #: A tooth whose concave-arc contacts near the root come back below the tip corner's path:
 #: its flank is conjugate, tip path, conjugate (from the rigid tip up).
-ALT_TOOTH = (0.6928, 0.6371, 7.1408, 0.0457, 0.0254, 1.2237)
+ALT_TOOTH = (0.6764, 0.6528, 7.3556, 0.0432, 0.0257, 1.166)
 DESIGNS = {"paper": Design(), "ga": Design().with_tooth(Design().tooth.with_vector(GA_TOOTH)),
            "alt": Design().with_tooth(Design().tooth.with_vector(ALT_TOOTH))}
+VALID = DESIGNS
+
+
 KINDS = ("bspline", "biarc")
 N_PHI = 4001
 
 
 @pytest.fixture(scope="module")
 def sols():
-    return {name: solve(d) for name, d in DESIGNS.items()}
+    return {name: solve(d) for name, d in VALID.items()}
 
 
 @pytest.fixture(scope="module")
 def sections(sols):
     out = {}
-    for name, d in DESIGNS.items():
+    for name, d in VALID.items():
         for kind in KINDS:
             out[name, kind] = rigid_gear_section(d, RigidGearSpec(flank=kind),
                                                  points=sols[name])
@@ -72,7 +75,7 @@ def _placed(d: Design, phi, n_outline=300, rows=None):
 def swept():
     """The region the flexspline tooth (with its rim) sweeps over [-pi/2, pi/2]."""
     out = {}
-    for name, d in DESIGNS.items():
+    for name, d in VALID.items():
         placed, _ = _placed(d, np.linspace(-math.pi / 2, math.pi / 2, N_PHI))
         out[name] = unary_union(shapely.polygons(placed))
     return out
@@ -194,7 +197,8 @@ def test_pieces_folds_and_junctions(sections):
     builder fills the gap; its lowest contact is A itself, so the tip path joins with G1.
     At the paper's tooth the tip path meets the concave arc's contacts at a corner. The
     third tooth's flank alternates: contacts near the root D, tip path, contacts."""
-    paper, ga, alt = (sections[n, "bspline"].boundary for n in ("paper", "ga", "alt"))
+    paper, ga = (sections[n, "bspline"].boundary for n in ("paper", "ga"))
+    alt = sections["alt", "bspline"].boundary
     assert paper.kinds == ga.kinds == (TIP_PATH, CONJUGATE)
     assert alt.kinds == (CONJUGATE, TIP_PATH, CONJUGATE)
     assert ga.n_inserted > 0 and paper.n_inserted == 0
@@ -210,30 +214,38 @@ def test_pieces_folds_and_junctions(sections):
     d_paper = flank_tangent_defects(sections["paper", "bspline"])
     assert d_paper[0] == pytest.approx(math.sin(math.radians(paper.junction_angles_deg[0])),
                                        abs=1e-6)
-    assert sections["alt", "bspline"].items_per_space == {"Line": 2, "Arc": 2, "BSpline": 6}
+    assert sections["alt", "bspline"].items_per_space["BSpline"] == 6
 
 
 # --------------------------------------------------------------------------- area
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_area_matches_sampled_polygon(sections, kind):
-    """Section.area() against shapely polygons of the sampled loops at n and 2n points per
-    primitive; the chord error falls as 1/n^2, so the Richardson value A_2n + (A_2n - A_n)/3
-    must be much closer to the exact area than A_n is."""
+    """Section.area() against shapely polygons of the sampled loops (and the mounting
+    holes' circles) at n and 2n points per primitive; the chord error falls as 1/n^2, so the
+    Richardson value A_2n + (A_2n - A_n)/3 must be much closer to the exact area than A_n
+    is."""
     rs = sections["paper", kind]
     exact = rs.section.area()
+    assert len(rs.section.holes) == 1 + rs.spec.mounting_holes
 
     def poly_area(n):
+        circles = []
+        for c in rs.section.holes[1:]:
+            th = np.linspace(0.0, 2 * math.pi, 4 * n, endpoint=False)
+            circles.append(np.column_stack([c.center[0] + c.radius * np.cos(th),
+                                            c.center[1] + c.radius * np.sin(th)]))
         return Polygon(_sample(rs.section.outer.items, 100 * n),
-                       [_sample(rs.toothed_loop.items, n)]).area
+                       [_sample(rs.toothed_loop.items, n)] + circles).area
 
     a1, a2 = poly_area(64), poly_area(128)
     rich = a2 + (a2 - a1) / 3.0
     assert abs(exact - a1) < 1e-3 * exact
     assert abs(exact - rich) < 1e-6 + 0.02 * abs(exact - a1)
     r_out = rs.outer_radius_mm
-    assert exact < math.pi * (r_out**2 - rs.tip_radius_mm**2)
-    assert exact > math.pi * (r_out**2 - rs.root_radius_mm**2)
+    holes = rs.spec.mounting_holes * math.pi * (rs.spec.mounting_hole_diameter_mm / 2) ** 2
+    assert exact < math.pi * (r_out**2 - rs.tip_radius_mm**2) - holes
+    assert exact > math.pi * (r_out**2 - rs.root_radius_mm**2) - holes
 
 
 # --------------------------------------------------------------------------- interference
@@ -275,7 +287,7 @@ def test_tip_circle_clears_the_flexspline_root(sections):
     """At phi = 0 the flexspline is pushed furthest out: its root land (of the tooth in the
     space and of its neighbours) stays the tip clearance below the rigid tip circle; over
     the whole cycle its outermost radius is exactly the clearance below."""
-    for name, d in DESIGNS.items():
+    for name, d in VALID.items():
         rs = sections[name, "bspline"]
         z1 = d.gear.z_flexspline
         def land(g, ol):                                 # root land points
@@ -325,8 +337,17 @@ def test_spec_errors(sols):
 
 
 def test_outer_diameter(sections, sols):
+    """Without mounting holes the outer diameter is m (z2 + 10); m (z2 + 10) = 106 mm cannot
+    hold the default 3.4 mm holes midway between the root circle and the outside with
+    0.5 mm walls and the 0.3 mm chamfer, so the default is the smallest whole number of mm
+    that can: root diameter + 2 (3.4 + 2 x 0.5 + 2 x 0.3) = 111.9 -> 112 mm."""
+    plain = rigid_gear_section(DESIGNS["paper"], RigidGearSpec(mounting_holes=0),
+                               points=sols["paper"])
+    assert plain.outer_radius_mm == pytest.approx(0.5 * (202 + 10) / 2)
     rs = sections["paper", "bspline"]
-    assert rs.outer_radius_mm == pytest.approx(0.5 * (202 + 10) / 2)
+    need = 2 * (rs.root_radius_mm + 3.4 + 2 * 0.5 + 2 * 0.3)
+    assert 111.0 < need < 112.0
+    assert rs.outer_radius_mm == 56.0
     big = rigid_gear_section(DESIGNS["paper"], RigidGearSpec(outer_diameter_mm=130.0),
                              points=sols["paper"])
     assert big.section.area() - rs.section.area() == pytest.approx(

@@ -18,9 +18,9 @@ from hd_cad.design import VARIABLES, Design, ToothVariables
 from hd_cad.objective import OK, FastObjective
 from hd_cad.sensitivity import PAPER_TOLERANCES, sensitivity
 
-#: optimize(pop 20, 5 generations, seed 3, polish) on the paper's case; T ~ 0.00254 mm.
-X_LOW = np.array([0.8999811046977355, 0.7072462026777544, 8.57967562763326,
-                  0.0015786410824356401, 0.013900527814618577, 1.1])
+#: The GA optimum of the paper's case (seed 1, the paper's settings), rounded; T ~ 0.0051 mm.
+#: (A short-GA design used before had its root point D past pi / z1 on the ring: not a tooth.)
+X_LOW = np.array([0.819546, 0.778463, 8.53485, 7.58319e-08, 0.0160044, 1.29678])
 LOW = Design().with_tooth(ToothVariables().with_vector(X_LOW))
 THRESHOLD = LOW.sensitivity.threshold_T_mm            # 0.01 mm, the paper's
 #: brentq with xtol = rtol = 1e-12 places an edge within ~1e-12 (variable unit) of the
@@ -78,8 +78,23 @@ def test_sweep_T_is_the_objective_at_each_point(objective, low):
             T, status = _at(objective, i, v)
             expected.append(T if status == OK else np.nan)
         np.testing.assert_allclose(w.T, expected, rtol=1e-12, atol=0, err_msg=w.name)
-    # The rho_f and K sweeps run into designs that are not a tooth: NaN there.
-    assert np.isnan(low.sweeps[1].T[0]) and np.isnan(low.sweeps[5].T[0])
+
+
+def test_edge_at_a_threshold_crossing_and_at_a_validity_limit():
+    """_edge finds T = threshold where T exists beyond, else the last valid value."""
+    from hd_cad.sensitivity import _edge
+
+    def crossing(v):
+        return 0.002 + v**2                    # T = 0.01 at v = sqrt(0.008)
+
+    v, reason = _edge(crossing, 0.01, 0.0, 1.0)
+    assert reason == "threshold" and v == pytest.approx(np.sqrt(0.008), abs=1e-12)
+
+    def cliff(v):
+        return 0.004 if v < 0.3 else np.inf    # no T from v = 0.3 on (not a tooth)
+
+    v, reason = _edge(cliff, 0.01, 0.0, 1.0)
+    assert reason.startswith("no T beyond") and 0.3 - 1e-12 < v < 0.3
 
 
 def test_slope_is_the_secant_over_one_step(low):

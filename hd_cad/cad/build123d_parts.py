@@ -70,8 +70,8 @@ def drive_part(name: str, build_solid: SolidBuilder, doc: str) -> type[DrivePart
 
 
 class Flexspline(DrivePart):
-    """The ring flexspline of ``design`` (200 exact DCA teeth, face width from the design,
-    axis +Z from z = 0); ``n_sectors=...`` is passed to
+    """The flexspline of ``design``, ring or cup as its ``[flexspline]`` table says (200 exact
+    DCA teeth, face width from the design, axis +Z from z = 0); ``n_sectors=...`` is passed to
     :func:`~hd_cad.cad.parts.flexspline_solid`. See :class:`DrivePart` for the arguments."""
 
     build_solid = staticmethod(flexspline_solid)

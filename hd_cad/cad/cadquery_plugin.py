@@ -49,7 +49,7 @@ def part_workplane(solid: Any, plane: str | cq.Plane = "XY") -> cq.Workplane:
 
 
 def flexspline(design: Design, **options: Any) -> cq.Workplane:
-    """The ring flexspline as a workplane (``options`` as for
+    """The flexspline (ring or cup, as the design says) as a workplane (``options`` as for
     :func:`~hd_cad.cad.parts.flexspline_solid`)."""
     return part_workplane(flexspline_solid(design, **options))
 

@@ -86,26 +86,55 @@ def flexspline_sections(design: Design, n_sectors: int = DEFAULT_SECTORS) -> lis
         raise kernel.CadError(f"flexspline: {err}") from err
 
 
-def flexspline_solid(design: Design, n_sectors: int = DEFAULT_SECTORS, *,
+def flexspline_solid(design: Design, n_sectors: int | None = None, *,
                      check: bool = True) -> Solid:
-    """The ring flexspline: the toothed ring and its wall, face width
-    ``design.gear.face_width_mm``, axis +Z, from z = 0.
+    """The flexspline of ``design.flexspline.kind``, axis +Z, its toothed ring from z = 0
+    to z = ``design.gear.face_width_mm``.
+
+    * ``"ring"``: the toothed ring and its wall; the volume equals
+      ``ring_section(...).area() * face_width_mm``.
+    * ``"cup"``: the same ring at the open end of a thin cylindrical wall closed by a
+      diaphragm with a hub, a hub bore and bolt holes, all below z = 0
+      (:mod:`hd_cad.cad.cup`, dimensions in :mod:`hd_cad.cup_geometry`); the volume equals
+      ``ring_section(...).area() * face_width_mm + cup_volume_mm3(design)``.
 
     Every flank is exact (two cylinders and a plane per flank, the top land and root as
-    cylinders about the axis). The volume equals
-    ``ring_section(...).area() * face_width_mm``.
+    cylinders about the axis).
 
     Args:
-        design: the design (gear data and tooth variables are used).
-        n_sectors: glued sectors (must divide ``z_flexspline``); 1 gives one prism.
+        design: the design (gear data, tooth variables and the ``[flexspline]`` table).
+        n_sectors: glued sectors of the ring (must divide ``z_flexspline``); 1 gives one
+            prism; None takes ``design.flexspline.n_sectors``.
         check: run the kernel's shape check.
 
     Raises:
         NotAToothError: the tooth variables do not describe a tooth.
+        HdCadError: a cup proportion is out of range (the message names the key).
         CadError: the kernel failed or the solid is not valid.
     """
-    return ring_solid(flexspline_sections(design, n_sectors), design.gear.face_width_mm,
-                      name="flexspline", check=check)
+    from ..design import FLEXSPLINE_KINDS
+    from ..errors import HdCadError
+
+    if n_sectors is None:
+        n_sectors = design.flexspline.n_sectors
+    kind = design.flexspline.kind
+    if kind == "ring":
+        return ring_solid(flexspline_sections(design, n_sectors), design.gear.face_width_mm,
+                          name="flexspline", check=check)
+    if kind != "cup":
+        raise HdCadError(f"flexspline.kind = {kind!r}: must be one of {FLEXSPLINE_KINDS}")
+    from ..cup_geometry import cup_dimensions
+    from .cup import cup_solid
+
+    cup_dimensions(design)                 # bad proportions fail before any kernel work
+    ring = ring_solid(flexspline_sections(design, n_sectors), design.gear.face_width_mm,
+                      name="flexspline", check=False)
+    shape = cup_solid(ring.wrapped, design, "flexspline")
+    if check:
+        kernel.check_valid(shape, "flexspline")
+    solid = Solid(shape)
+    solid.label = "flexspline"
+    return solid
 
 
 def wave_generator_cam_solid(design: Design, *, width_mm: float | None = None,
@@ -132,12 +161,79 @@ def rigid_gear_solid(design: Design, *, n_sectors: int = DEFAULT_SECTORS,
     ``section``: a :class:`~hd_cad.rigid_section.RigidSection` already computed for the
     design (saves solving the conjugate again).
 
+    The section's mounting holes go through; each sector holds its holes whole. Both outer
+    circular edges (radius ``rs.outer_radius_mm`` at z = 0 and z = b) are then chamfered at
+    45 degrees by ``rs.spec.chamfer_mm`` (``BRepFilletAPI_MakeChamfer``: one conical face
+    per sector and end, the sectors' end faces stay separate), which removes exactly
+    ``rs.chamfer_volume_mm3``: the volume is ``rs.section.area() * b - rs.chamfer_volume_mm3``.
+
     Raises:
-        HdCadError: no usable conjugate flank. CadError: the kernel failed.
+        HdCadError: no usable conjugate flank, holes or chamfer that do not fit.
+        CadError: the kernel failed.
     """
+    from ..geometry2d import Arc
     from ..rigid_section import rigid_gear_section
     from ..rigid_section import sector_sections as rigid_sectors
 
     rs = section if section is not None else rigid_gear_section(design)
     sections = [rs.section] if n_sectors == 1 else rigid_sectors(rs, n_sectors)
-    return ring_solid(sections, design.gear.face_width_mm, name="rigid_gear", check=check)
+    c = rs.spec.chamfer_mm
+    width = design.gear.face_width_mm
+    solid = ring_solid(sections, width, name="rigid_gear", check=check and c == 0.0)
+    if c == 0.0:
+        return solid
+
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
+    from OCP.BRepFilletAPI import BRepFilletAPI_MakeChamfer
+    from OCP.GeomAbs import GeomAbs_CurveType, GeomAbs_SurfaceType
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+    from OCP.TopExp import TopExp
+    from OCP.TopoDS import TopoDS
+    from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
+
+    r_out = rs.outer_radius_mm
+    # the outer circle's arcs (one per sector, two for the whole ring), at both ends
+    expected = 2 * sum(isinstance(p, Arc) and p.radius == r_out and p.center == (0.0, 0.0)
+                       for sec in sections for p in sec.outer.items)
+    with kernel.kernel_errors("rigid_gear chamfer"):
+        shape = solid.wrapped
+        owners = TopTools_IndexedDataMapOfShapeListOfShape()
+        TopExp.MapShapesAndAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, owners)
+        maker = BRepFilletAPI_MakeChamfer(shape)
+        found = 0
+        for i in range(1, owners.Extent() + 1):
+            e = TopoDS.Edge_s(owners.FindKey(i))
+            curve = BRepAdaptor_Curve(e)
+            if curve.GetType() != GeomAbs_CurveType.GeomAbs_Circle:
+                continue
+            circ = curve.Circle()
+            at = circ.Location()
+            if (abs(circ.Radius() - r_out) > kernel.GAP_TOLERANCE_MM
+                    or abs(at.X()) > kernel.GAP_TOLERANCE_MM
+                    or abs(at.Y()) > kernel.GAP_TOLERANCE_MM
+                    or min(abs(at.Z()), abs(at.Z() - width)) > kernel.GAP_TOLERANCE_MM):
+                continue
+            ends = [TopoDS.Face_s(f) for f in owners.FindFromIndex(i)
+                    if BRepAdaptor_Surface(TopoDS.Face_s(f)).GetType()
+                    == GeomAbs_SurfaceType.GeomAbs_Plane]
+            if len(ends) != 1:
+                raise kernel.CadError(f"rigid_gear chamfer: an outer edge at z = {at.Z():g} "
+                                      f"mm has {len(ends)} end faces, not one")
+            maker.Add(float(c), float(c), e, ends[0])
+            found += 1
+        if found != expected:
+            raise kernel.CadError(f"rigid_gear chamfer: found {found} outer circular edges, "
+                                  f"expected {expected}")
+        maker.Build()
+        if not maker.IsDone():
+            raise kernel.CadError(f"rigid_gear chamfer: the kernel could not chamfer the "
+                                  f"outer edges by {c} mm")
+        chamfered = maker.Shape()
+        pieces = kernel.solids(chamfered)
+        if len(pieces) == 1:              # the solid itself (check_valid counts the rest)
+            chamfered = pieces[0]
+    if check:
+        kernel.check_valid(chamfered, "rigid_gear")
+    out = Solid(chamfered)
+    out.label = "rigid_gear"
+    return out

@@ -82,8 +82,19 @@ def build_parts(design, parts: tuple[str, ...], log=print) -> dict:
 
 def expected_volume_mm3(design, name: str, solid_section_area: float) -> float:
     """The volume a part must have, computed without the kernel: the transverse section's
-    exact area times the face width (a cup or chamfers add their own analytic terms)."""
-    return solid_section_area * design.gear.face_width_mm
+    exact area times the face width (a cup or chamfers add their own analytic terms).
+
+    The cup flexspline adds its body (tube, diaphragm and hub, less the hub bore and the
+    bolt holes): :func:`hd_cad.cup_geometry.cup_volume_mm3`. The rigid gear loses its
+    outer chamfers: :func:`hd_cad.rigid_section.chamfer_volume_mm3`."""
+    volume = solid_section_area * design.gear.face_width_mm
+    if name == "flexspline" and design.flexspline.kind == "cup":
+        from ..cup_geometry import cup_volume_mm3
+        volume += cup_volume_mm3(design)
+    if name == "rigid_gear":    # the two 45-degree outer chamfers, exact by Pappus
+        from ..rigid_section import chamfer_volume_mm3
+        volume -= chamfer_volume_mm3(design)
+    return volume
 
 
 def run(args, stage, design, log=print) -> dict:
