@@ -54,7 +54,7 @@ class FastObjective:
     """
 
     def __init__(self, design: Design, n_phi: int = 181, n_samples: int | None = None,
-                 newton_steps: int = 1, min_overlap_mm: float | None = None):
+                 newton_steps: int = 2, min_overlap_mm: float | None = None):
         self.gear = design.gear
         self.wave = make_wave_generator(design.gear, design.wave_generator)
         self.K_definition = design.tooth.K_definition
@@ -137,8 +137,11 @@ class FastObjective:
                 if i < self.newton_steps - 1:
                     phi = new
         # Place each point at the poses of the last iterate and move it to the last Newton
-        # value to first order: d(x2, y2)/dphi = R(psi) (psi' (y1, -x1) + (u, v)). The step
-        # is ~1e-5 rad after regula falsi on a 1-degree scan, so the error is ~1e-10 mm.
+        # value to first order: d(x2, y2)/dphi = R(psi) (psi' (y1, -x1) + (u, v)). With two
+        # steps the last one is ~1e-10 rad, so the points agree with the accurate solver's to
+        # ~1e-12 mm. One step (~1e-9 mm off) is not enough: T's common-domain edges turn
+        # nanometre shifts into percent changes of T at some designs (4.5 % seen at a GA
+        # optimum), so the default pays ~0.08 ms per evaluation for the second step.
         dphi = new - phi
         c, s = np.cos(p.psi), np.sin(p.psi)
         ax, ay = p.psi_d * y1 + p.u, -p.psi_d * x1 + p.v

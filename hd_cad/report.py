@@ -162,8 +162,8 @@ def run_report(design: Design, paper_points: ConjugatePoints, paper_metrics: Met
 
 def build_markdown(build: dict) -> str:
     """The parts table of a build summary: volumes against section area x face width."""
-    lines = ["| part | kernel volume (mm^3) | section area x width | relative difference | "
-             "note |", "|---|---|---|---|---|"]
+    lines = ["| part | kernel volume (mm^3) | exact volume: section area x width (+ cup body, "
+             "- chamfers) | relative difference | note |", "|---|---|---|---|---|"]
     for name, info in build["parts"].items():
         note = ""
         if "worst_flank_deviation_mm" in info:
