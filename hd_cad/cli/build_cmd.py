@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import time
 
+from .argtypes import number_above
+
 PARTS: tuple[str, ...] = ("flexspline", "rigid_gear", "wave_generator")
 FORMATS: tuple[str, ...] = ("step", "stl", "dxf")
 #: STL chord tolerance (mm, absolute) unless --stl-tolerance says otherwise.
@@ -22,14 +24,7 @@ def _choices(allowed: tuple[str, ...], option: str):
     return parse
 
 
-def _positive_mm(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a length in mm, got {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return value
+_positive_mm = number_above(0.0, inclusive=False)
 
 
 def add_args(p: argparse.ArgumentParser) -> None:

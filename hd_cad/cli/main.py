@@ -13,29 +13,11 @@ from typing import Sequence
 from .. import __version__
 from ..design import METHODS
 from . import build_cmd
+from .argtypes import int_at_least, number_above
 from ..errors import HdCadError
 
 
-def _int_at_least(low: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"must be >= {low}, got {value}")
-        return value
-    return parse
-
-
-def _non_negative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
-    return value
+_non_negative_float = number_above(0.0, inclusive=True)
 
 
 def _add_design(p: argparse.ArgumentParser, optional: bool = False) -> None:
@@ -49,12 +31,12 @@ def _add_design(p: argparse.ArgumentParser, optional: bool = False) -> None:
 
 def _add_optimizer(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", choices=METHODS, help="default: the design's")
-    p.add_argument("--seed", type=_int_at_least(0), help="random seed (default: the design's)")
-    p.add_argument("--workers", type=_int_at_least(1), default=1,
+    p.add_argument("--seed", type=int_at_least(0), help="random seed (default: the design's)")
+    p.add_argument("--workers", type=int_at_least(1), default=1,
                    help="evaluate populations on N processes")
     p.add_argument("--dask", metavar="ADDRESS", help="evaluate on the Dask scheduler at ADDRESS")
-    p.add_argument("--population", type=_int_at_least(4), help="override the population size")
-    p.add_argument("--generations", type=_int_at_least(1), help="override the generation limit")
+    p.add_argument("--population", type=int_at_least(4), help="override the population size")
+    p.add_argument("--generations", type=int_at_least(1), help="override the generation limit")
     p.add_argument("--min-overlap", type=_non_negative_float, metavar="MM",
                    help="minimum common x2 domain of profiles 2 and 5 (mm)")
     p.add_argument("--no-polish", action="store_true", help="skip the local polish")
