@@ -99,13 +99,8 @@ def cam_outline(design: Design, bearing_radial_thickness_mm: float,
     loop = Loop(tuple(items))
     # The curve runs clockwise in the x-y plane (theta from +Y towards +X): reverse it so
     # the outer loop is counter-clockwise.
-    loop = Loop(tuple(_reverse(p) for p in reversed(loop.items)))
+    loop = loop.reversed()
     major = float(np.hypot(*cam_points(design, np.array([0.0]), offset)[0][0]))
     minor = float(np.hypot(*cam_points(design, np.array([math.pi / 2]), offset)[0][0]))
     return CamOutline(Section(loop), offset, worst, major, minor)
 
-
-def _reverse(b: BSpline) -> BSpline:
-    """The same B-spline traversed backwards."""
-    k = np.asarray(b.knots)
-    return BSpline(tuple(reversed(b.control)), tuple((k[0] + k[-1] - k)[::-1]), b.degree)

@@ -39,6 +39,10 @@ class Line:
     def transformed(self, angle_rad: float) -> "Line":
         return Line(_rot(self.start, angle_rad), _rot(self.end, angle_rad))
 
+    def reversed(self) -> "Line":
+        """The same segment traversed backwards."""
+        return Line(self.end, self.start)
+
 
 @dataclass(frozen=True)
 class Arc:
@@ -81,6 +85,10 @@ class Arc:
         return Arc(_rot(self.center, angle_rad), self.radius, self.theta0 + angle_rad,
                    self.sweep)
 
+    def reversed(self) -> "Arc":
+        """The same arc traversed backwards."""
+        return Arc(self.center, self.radius, self.theta0 + self.sweep, -self.sweep)
+
 
 @dataclass(frozen=True)
 class BSpline:
@@ -122,6 +130,12 @@ class BSpline:
         return BSpline(tuple(_rot(p, angle_rad) for p in self.control), self.knots,
                        self.degree)
 
+    def reversed(self) -> "BSpline":
+        """The same curve traversed backwards (poles reversed, knots mirrored)."""
+        k = np.asarray(self.knots)
+        return BSpline(tuple(reversed(self.control)),
+                       tuple(map(float, (k[0] + k[-1] - k)[::-1])), self.degree)
+
 
 Primitive = Line | Arc | BSpline
 
@@ -157,6 +171,10 @@ class Loop:
         for p in self.items:
             out[type(p).__name__] += 1
         return out
+
+    def reversed(self) -> "Loop":
+        """The same loop traversed the other way round."""
+        return Loop(tuple(p.reversed() for p in reversed(self.items)))
 
     def rotated(self, angle_rad: float) -> "Loop":
         return Loop(tuple(p.transformed(angle_rad) for p in self.items))

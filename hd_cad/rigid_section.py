@@ -797,17 +797,6 @@ def rigid_gear_section(design: Design, spec: RigidGearSpec | None = None,
         backlash_rad=delta, boundary=fb, mounting_holes=holes, mounting_radius_mm=r_mount)
 
 
-def _reverse(p: Primitive) -> Primitive:
-    """The same primitive traversed backwards."""
-    if isinstance(p, Line):
-        return Line(p.end, p.start)
-    if isinstance(p, Arc):
-        return Arc(p.center, p.radius, p.theta0 + p.sweep, -p.sweep)
-    k = np.asarray(p.knots)
-    return BSpline(tuple(reversed(p.control)), tuple(map(float, (k[0] + k[-1] - k)[::-1])),
-                   p.degree)
-
-
 def _cut_clears_holes(angle: float, holes: tuple[Circle, ...]) -> bool:
     """True if the radial cut at polar ``angle`` passes every hole by MIN_WALL_MM."""
     for h in holes:
@@ -893,7 +882,7 @@ def sector_sections(rs: RigidSection, n_sectors: int) -> list[Section]:
         o0 = (r_out * math.cos(a0), r_out * math.sin(a0))
         o1 = (r_out * math.cos(a1), r_out * math.sin(a1))
         loop = [Arc((0.0, 0.0), r_out, a0, a1 - a0), Line(o1, curve[-1].end)]
-        loop.extend(_reverse(p) for p in reversed(curve))
+        loop.extend(p.reversed() for p in reversed(curve))
         loop.append(Line(curve[0].start, o0))
         mine = []
         for j, a in enumerate(hole_angles):

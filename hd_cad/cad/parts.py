@@ -138,7 +138,7 @@ def flexspline_solid(design: Design, n_sectors: int | None = None, *,
 
 
 def wave_generator_cam_solid(design: Design, *, width_mm: float | None = None,
-                             check: bool = True) -> Solid:
+                             check: bool = True, outline=None) -> Solid:
     """The wave generator's cam (plug): the section of
     :func:`hd_cad.cam_section.cam_outline` for the design's
     ``wave_generator.bearing_radial_thickness_mm``, four B-spline quarters, extruded by
@@ -147,7 +147,8 @@ def wave_generator_cam_solid(design: Design, *, width_mm: float | None = None,
     Raises:
         HdCadError: the bearing leaves no cam. CadError: the kernel failed.
     """
-    outline = cam_outline(design, design.wave_generator.bearing_radial_thickness_mm)
+    if outline is None:     # a CamOutline already computed for the design may be passed
+        outline = cam_outline(design, design.wave_generator.bearing_radial_thickness_mm)
     width = design.gear.face_width_mm if width_mm is None else width_mm
     return ring_solid(outline.section, width, name="wave_generator_cam", check=check)
 

@@ -63,7 +63,7 @@ def build_parts(design, parts: tuple[str, ...], log=print) -> dict:
         else:
             cam = cam_outline(design, design.wave_generator.bearing_radial_thickness_mm)
             whole = cam.section
-            solid = wave_generator_cam_solid(design)
+            solid = wave_generator_cam_solid(design, outline=cam)
             info = dict(worst_outline_deviation_mm=cam.worst_deviation_mm,
                         major_radius_mm=cam.major_radius_mm, minor_radius_mm=cam.minor_radius_mm,
                         offset_from_neutral_line_mm=cam.offset_mm)
