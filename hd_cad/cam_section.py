@@ -21,7 +21,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from .design import Design
-from .errors import HdCadError
+from .errors import DesignError
 from .geometry2d import BSpline, Loop, Section
 from .metrics import polyline_distance
 from .wave import make_wave_generator
@@ -73,17 +73,26 @@ def _quarter(design: Design, a: float, b: float, offset: float, n: int):
     return BSpline(tuple(map(tuple, spline.c)), tuple(spline.t), 3), spline
 
 
+def check_cam_fits(design: Design, bearing_radial_thickness_mm: float | None = None) -> float:
+    """Raise :class:`DesignError` unless the bearing leaves a cam; returns the cam's offset
+    inward from the neutral line (mm). Default thickness: the design's."""
+    t = (design.wave_generator.bearing_radial_thickness_mm
+         if bearing_radial_thickness_mm is None else bearing_radial_thickness_mm)
+    offset = design.gear.wall_thickness_mm / 2.0 + t
+    min_radius = design.gear.neutral_radius_mm - (design.wave_generator.deformation_coefficient
+                                                  * design.gear.module_mm) - offset
+    if not t > 0 or not min_radius > 0:
+        raise DesignError(
+            f"wave_generator.bearing_radial_thickness_mm = {t}: must be > 0 and leave a cam "
+            f"(minor radius {min_radius:.4g} mm)")
+    return offset
+
+
 def cam_outline(design: Design, bearing_radial_thickness_mm: float,
                 n_per_quarter: int = 91) -> CamOutline:
     """The cam section for the design's wave generator and a flexible bearing of radial
     thickness ``bearing_radial_thickness_mm``."""
-    offset = design.gear.wall_thickness_mm / 2.0 + bearing_radial_thickness_mm
-    min_radius = design.gear.neutral_radius_mm - (design.wave_generator.deformation_coefficient
-                                                  * design.gear.module_mm) - offset
-    if not bearing_radial_thickness_mm > 0 or not min_radius > 0:
-        raise HdCadError(
-            f"wave_generator.bearing_radial_thickness_mm = {bearing_radial_thickness_mm}: must be "
-            f"> 0 and leave a cam (minor radius {min_radius:.4g} mm)")
+    offset = check_cam_fits(design, bearing_radial_thickness_mm)
     items = []
     worst = 0.0
     for q in range(4):

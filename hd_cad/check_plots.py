@@ -25,6 +25,8 @@ if TYPE_CHECKING:                                  # pragma: no cover - typing o
 def plot_check_angles(d2: "Check2D", settings: "CheckSettings", d3=None) -> "Figure":
     """Penetration, least clearance and teeth in contact per section against the angle
     (the 3D engine's overlap volume below, where it ran)."""
+    from matplotlib.ticker import MaxNLocator
+
     rows = 4 if d3 is not None else 3
     fig = _new_figure(8.0, 2.2 * rows)
     axes = fig.subplots(rows, 1, sharex=True)
@@ -36,10 +38,11 @@ def plot_check_angles(d2: "Check2D", settings: "CheckSettings", d3=None) -> "Fig
         axes[2].step(th, d2.teeth_in_contact[:, si], where="mid", lw=1.0, label=label)
     axes[0].axhline(1e3 * settings.penetration_threshold_mm, color="k", ls="--", lw=0.8,
                     label="threshold")
-    axes[0].set_ylabel("2D penetration (um)")
+    axes[0].set_ylabel("2D penetration (µm)")
     axes[1].axhline(0.0, color="k", lw=0.6)
-    axes[1].set_ylabel("least clearance (um)")
-    axes[2].set_ylabel(f"teeth within\n{1e3 * settings.contact_tolerance_mm:g} um")
+    axes[1].set_ylabel("least clearance (µm)")
+    axes[2].set_ylabel(f"teeth within\n{1e3 * settings.contact_tolerance_mm:g} µm")
+    axes[2].yaxis.set_major_locator(MaxNLocator(integer=True))     # whole teeth
     if d3 is not None:
         t3 = np.asarray(d3.theta_deg)
         for si, z in enumerate(d2.z_mm):
@@ -48,7 +51,7 @@ def plot_check_angles(d2: "Check2D", settings: "CheckSettings", d3=None) -> "Fig
         axes[3].plot(t3, d3.overlap_volume_mm3, "k.-", lw=0.8, label="whole part")
         axes[3].axhline(settings.overlap_volume_threshold_mm3, color="k", ls="--", lw=0.8,
                         label="threshold")
-        axes[3].set_ylabel("3D overlap (mm^3)")
+        axes[3].set_ylabel("3D overlap (mm³)")
     for ax in axes:
         ax.grid(True, lw=0.3)
     axes[0].legend(fontsize=7, loc="upper right")
@@ -106,7 +109,11 @@ def plot_worst_pose(design: "Design", rs: "RigidSection", cell: "ToothCell",
                     tol_mm: float = 0.002, neighbours: int = 2) -> "Figure":
     """The meshing zone around ``tooth`` at ``theta_rad`` and section ``z_mm``: the rigid
     gear's material (grey) and the deformed flexspline teeth (blue; the worst in red),
-    with an inset magnifying the closest (or deepest) point of the rigid boundary."""
+    with an inset magnifying the closest (or deepest) point of the rigid boundary, and a
+    legend naming each colour."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
     from .deformation import section_wave
     from .interference2d import OverlapPolygons
 
@@ -131,12 +138,12 @@ def plot_worst_pose(design: "Design", rs: "RigidSection", cell: "ToothCell",
     ax.set_aspect("equal")
     ax.set_xlabel("x2 (mm)")
     ax.set_ylabel("y2 (mm)")
-    verdict = (f"penetration {-1e3 * clearance_mm:.3f} um" if clearance_mm < 0
-               else f"least clearance {1e3 * clearance_mm:.3f} um")
+    verdict = (f"penetration {-1e3 * clearance_mm:.3f} µm" if clearance_mm < 0
+               else f"least clearance {1e3 * clearance_mm:.3f} µm")
     ax.set_title(f"Worst pose: tooth {tooth} at {math.degrees(theta_rad):.2f} deg, "
                  f"z = {z_mm:.2f} mm: {verdict} (+)", fontsize=9)
     ax.grid(True, lw=0.3)
-    # the inset: outlines at 0.01 um chords, a window a few clearances wide
+    # the inset: outlines at 0.01 µm chords, a window a few clearances wide
     half = max(4.0 * abs(clearance_mm), 0.005)
     ins = ax.inset_axes([0.62, 0.04, 0.36, 0.36])
     fine_teeth, fine_rigid = _placed(gear, wave, OverlapPolygons(cell, rs, design, 1e-5),
@@ -150,6 +157,20 @@ def plot_worst_pose(design: "Design", rs: "RigidSection", cell: "ToothCell",
     ins.set_xlim(px - half, px + half)
     ins.set_ylim(py - half, py + half)
     ins.set_aspect("equal")
-    ins.set_title(f"+: {2e3 * half:.0f} um wide", fontsize=7)
+    ins.set_title(f"+: {2e3 * half:.0f} µm wide", fontsize=7)
     ins.tick_params(labelsize=5)
+    # What each colour is (the inset draws the same outlines in the same colours).
+    worst_what = "deepest penetration" if clearance_mm < 0 else "least clearance"
+    handles = [
+        Patch(facecolor="0.75", edgecolor="0.3", lw=0.6,
+              label="rigid gear: material, toothed boundary"),
+        Patch(facecolor="tab:blue", alpha=0.45, edgecolor="navy", lw=0.8,
+              label="flexspline teeth (deformed)"),
+        Patch(facecolor="tab:red", alpha=0.45, edgecolor="darkred", lw=0.8,
+              label=f"flexspline tooth {tooth}: the worst ({worst_what})"),
+        Line2D([], [], color="k", marker="+", ms=10, mew=1.5, ls="none",
+               label=("deepest" if clearance_mm < 0 else "closest")
+               + " point of the rigid boundary (+)"),
+    ]
+    fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8)
     return fig

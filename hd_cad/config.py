@@ -5,8 +5,11 @@ Tables and keys map 1:1 onto the frozen dataclasses of :mod:`hd_cad.design`:
 ``[objective]``, ``[optimizer]`` (with ``[optimizer.bounds]``) and ``[sensitivity]`` are
 optional and default to the dataclass defaults. Every problem raises
 :class:`~hd_cad.errors.DesignFileError` with a one-line message naming the file, the dotted
-key and the offending value. Whether the six tooth variables make a tooth is checked
-elsewhere (:mod:`hd_cad.profile`).
+key and the offending value. Every size has an upper limit that no real drive reaches
+(:data:`LIMITS`), so a typo cannot start a run that takes hours or all the memory; the
+checks across tables (the tooth difference, the sector count, the cup's and the cam's
+proportions, the check's settings) run when the design loads too. Whether the six tooth
+variables make a tooth is checked elsewhere (:mod:`hd_cad.profile`).
 """
 
 from __future__ import annotations
@@ -22,6 +25,9 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from .design import (
+    MAX_CHECK_ANGLES,
+    MAX_CHECK_ANGLES_3D,
+    MAX_CHECK_SECTIONS,
     FLANK_KINDS,
     CONING_MODELS,
     FLEXSPLINE_KINDS,
@@ -49,6 +55,33 @@ __all__ = [
     "default_design_path",
     "load_default_design",
 ]
+
+# ----------------------------------------------------------------------------- limits
+
+#: Upper limits on every size, far beyond any real harmonic drive (the largest have some
+#: 300 flexspline teeth and a module near 1 mm), so that a typo fails when the file loads.
+MAX_MODULE_MM = 10.0
+MAX_TEETH = 1000
+MAX_SAMPLES = 100_000
+MAX_POPULATION = 10_000
+MAX_GENERATIONS = 100_000
+MAX_SWEEP_STEPS = 10_001
+MAX_HOLES = 360
+MIN_MESH_TOLERANCE_MM = 1.0e-3
+#: The face width may be at most this many pitch diameters, the rigid gear's outer
+#: diameter this many rigid pitch diameters.
+MAX_FACE_WIDTH_PER_DIAMETER = 3.0
+MAX_OUTER_DIAMETER_PER_DIAMETER = 4.0
+
+LIMITS: dict[str, float] = {
+    "gear.module_mm": MAX_MODULE_MM, "gear.z_flexspline": MAX_TEETH,
+    "objective.n_points": MAX_SAMPLES, "objective.samples_per_segment": MAX_SAMPLES,
+    "objective.fast_samples_per_segment": MAX_SAMPLES,
+    "optimizer.population": MAX_POPULATION, "optimizer.generations": MAX_GENERATIONS,
+    "sensitivity.n_steps": MAX_SWEEP_STEPS, "rigid_gear.mounting_holes": MAX_HOLES,
+    "flexspline.bolt_holes": MAX_HOLES, "check.angles": MAX_CHECK_ANGLES,
+    "check.angles_3d": MAX_CHECK_ANGLES_3D, "check.sections": MAX_CHECK_SECTIONS,
+}
 
 # ----------------------------------------------------------------------------- schema
 
@@ -96,6 +129,11 @@ def _range(lo: float, hi: float, closed: bool) -> Check:
     return (lambda v: lo < v < hi, f"must be in ({lo}, {hi})")
 
 
+def _between(lo: float, hi: float) -> Check:
+    """lo <= v <= hi, said as the two limits."""
+    return (lambda v: lo <= v <= hi, f"must be >= {lo} and <= {hi}")
+
+
 def _one_of(*options: str) -> Check:
     return (lambda v: v in options, "must be one of " + ", ".join(map(repr, options)))
 
@@ -124,13 +162,14 @@ _BOUND = ("pair", _LO_HI)
 _SCHEMA: dict[str, _Table] = {
     "gear": _table(
         GearData, True,
-        module_mm=("float", _POS),
-        z_flexspline=("int", _ge(10)),
-        z_rigid=("int", None),  # > z_flexspline: see _CROSS
+        module_mm=("float", (lambda v: 0 < v <= MAX_MODULE_MM,
+                             f"must be > 0 and <= {MAX_MODULE_MM}")),
+        z_flexspline=("int", _between(10, MAX_TEETH)),
+        z_rigid=("int", None),  # z_flexspline + 2: see _CROSS
         addendum_mm=("float", _POS),
         dedendum_mm=("float", _POS),
         wall_thickness_mm=("float", _POS),
-        face_width_mm=("float", _POS),
+        face_width_mm=("float", _POS),   # <= 3 pitch diameters: see _check_across
     ),
     "wave_generator": _table(
         WaveGeneratorSpec, True,
@@ -152,10 +191,10 @@ _SCHEMA: dict[str, _Table] = {
     "objective": _table(
         ObjectiveSettings, False,
         degree=("int", _range(1, 10, closed=True)),
-        n_points=("int", _ge(2)),
+        n_points=("int", _between(2, MAX_SAMPLES)),
         gap_tolerance_mm=("float", _POS),
-        samples_per_segment=("int", _ge(10)),
-        fast_samples_per_segment=("int", _ge(10)),
+        samples_per_segment=("int", _between(10, MAX_SAMPLES)),
+        fast_samples_per_segment=("int", _between(10, MAX_SAMPLES)),
         cut_tolerance_mm=("float", _NONNEG),
     ),
     "optimizer": _table(
@@ -166,8 +205,8 @@ _SCHEMA: dict[str, _Table] = {
             h_l1_mm=_BOUND, h_l2_mm=_BOUND, K=_BOUND,
         )},
         method=("str", _one_of(*METHODS)),
-        population=("int", _ge(4)),
-        generations=("int", _ge(1)),
+        population=("int", _between(4, MAX_POPULATION)),
+        generations=("int", _between(1, MAX_GENERATIONS)),
         crossover_probability=("float", _PROB),
         mutation_probability=("float", _PROB),
         fitness_tolerance=("float", _NONNEG),
@@ -179,7 +218,7 @@ _SCHEMA: dict[str, _Table] = {
     "sensitivity": _table(
         SensitivitySettings, False,
         threshold_T_mm=("float", _POS),
-        n_steps=("int", _ge(3)),
+        n_steps=("int", _between(3, MAX_SWEEP_STEPS)),
         span=("span", _ALL_POS),
     ),
     "rigid_gear": _table(
@@ -187,10 +226,10 @@ _SCHEMA: dict[str, _Table] = {
         backlash_mm=("float", _NONNEG),
         tip_clearance_mm=("float", _NONNEG),
         root_clearance_mm=("float", _NONNEG),
-        outer_diameter_mm=("float", _POS),
+        outer_diameter_mm=("float", _POS),   # <= 4 x the pitch diameter: see _check_across
         flank=("str", _one_of(*FLANK_KINDS)),
         tolerance_mm=("float", _POS),
-        mounting_holes=("int", _ge(0)),
+        mounting_holes=("int", _between(0, MAX_HOLES)),
         mounting_hole_diameter_mm=("float", _POS),
         mounting_circle_diameter_mm=("float", _NONNEG),
         chamfer_mm=("float", _NONNEG),
@@ -198,7 +237,7 @@ _SCHEMA: dict[str, _Table] = {
     "flexspline": _table(
         FlexsplineSpec, False,
         kind=("str", _one_of(*FLEXSPLINE_KINDS)),
-        n_sectors=("int", _ge(1)),
+        n_sectors=("int", _ge(0)),          # 0: from z1; <= z_flexspline: see _check_across
         cup_length_mm=("float", _NONNEG),
         cup_wall_thickness_mm=("float", _NONNEG),
         diaphragm_thickness_mm=("float", _NONNEG),
@@ -206,18 +245,18 @@ _SCHEMA: dict[str, _Table] = {
         hub_thickness_mm=("float", _NONNEG),
         hub_bore_diameter_mm=("float", _NONNEG),
         bolt_circle_diameter_mm=("float", _NONNEG),
-        bolt_holes=("int", _ge(0)),
+        bolt_holes=("int", _between(0, MAX_HOLES)),
         bolt_hole_diameter_mm=("float", _NONNEG),
     ),
     "check": _table(
         CheckSettings, False,
-        angles=("int", _ge(1)),
-        angles_3d=("int", _ge(0)),
-        sections=("int", _ge(1)),
+        angles=("int", _between(1, MAX_CHECK_ANGLES)),
+        angles_3d=("int", _between(0, MAX_CHECK_ANGLES_3D)),
+        sections=("int", _between(1, MAX_CHECK_SECTIONS)),
         contact_tolerance_mm=("float", _NONNEG),
         penetration_threshold_mm=("float", _NONNEG),
         overlap_volume_threshold_mm3=("float", _NONNEG),
-        mesh_tolerance_mm=("float", _POS),
+        mesh_tolerance_mm=("float", _between(MIN_MESH_TOLERANCE_MM, 1.0)),
         coning=("str", _one_of(*CONING_MODELS)),
         reference_z_mm=("float", _NONNEG),
     ),
@@ -225,7 +264,9 @@ _SCHEMA: dict[str, _Table] = {
 
 #: Checks across keys of one table: (table, key, other key, predicate(value, other), rule).
 _CROSS: list[tuple[str, str, str, Callable[[Any, Any], bool], str]] = [
-    ("gear", "z_rigid", "z_flexspline", lambda v, o: v > o, "must be > gear.z_flexspline"),
+    ("gear", "z_rigid", "z_flexspline", lambda v, o: v == o + 2,
+     "must be gear.z_flexspline + 2 (the two-lobed drives with one tooth of difference per "
+     "lobe that hd_cad's model covers)"),
     ("check", "angles_3d", "angles", lambda v, o: v <= o, "must be <= check.angles"),
 ]
 
@@ -288,9 +329,47 @@ def design_from_mapping(data: Mapping[str, Any], source: str = "<design>") -> De
             continue
         obj = parts[table]
         if not ok(getattr(obj, key), getattr(obj, other)):
-            raise _fail(source, f"{table}.{key}", f"{rule} ({getattr(obj, other)!r})",
-                        getattr(obj, key))
-    return Design(**parts)
+            raise _fail(source, f"{table}.{key}", f"{rule}; {table}.{other} = "
+                        f"{getattr(obj, other)!r}", getattr(obj, key))
+    design = Design(**parts)
+    _check_across(design, source)
+    return design
+
+
+def _check_across(design: Design, source: str) -> None:
+    """The checks that need more than one table, run when the design loads (rather than
+    when a late step of a long run would meet the problem)."""
+    from .errors import HdCadError
+    g = design.gear
+    d = g.module_mm * g.z_flexspline
+    if g.face_width_mm > MAX_FACE_WIDTH_PER_DIAMETER * d:
+        raise _fail(source, "gear.face_width_mm", f"must be <= "
+                    f"{MAX_FACE_WIDTH_PER_DIAMETER:g} x the pitch diameter m z1 = "
+                    f"{MAX_FACE_WIDTH_PER_DIAMETER * d:g} mm", g.face_width_mm)
+    n = design.flexspline.n_sectors
+    if n > g.z_flexspline:
+        raise _fail(source, "flexspline.n_sectors", f"must be <= gear.z_flexspline = "
+                    f"{g.z_flexspline} (0: chosen from the tooth count)", n)
+    od = design.rigid_gear.outer_diameter_mm
+    d2 = g.module_mm * g.z_rigid
+    if od is not None and od > MAX_OUTER_DIAMETER_PER_DIAMETER * d2:
+        raise _fail(source, "rigid_gear.outer_diameter_mm", f"must be <= "
+                    f"{MAX_OUTER_DIAMETER_PER_DIAMETER:g} x the pitch diameter m z2 = "
+                    f"{MAX_OUTER_DIAMETER_PER_DIAMETER * d2:g} mm", od)
+    try:
+        design.rigid_gear.check()
+        design.check.check(g)
+        if design.flexspline.kind == "cup":
+            from .cup_geometry import cup_dimensions
+            from .errors import NotAToothError
+            try:
+                cup_dimensions(design)
+            except NotAToothError:       # the tooth is checked by the profile, later
+                pass
+        from .cam_section import check_cam_fits
+        check_cam_fits(design)
+    except HdCadError as err:
+        raise DesignFileError(f"{source}: {err}") from err
 
 
 def load_design(path: str | os.PathLike[str] | Traversable) -> Design:
@@ -299,12 +378,18 @@ def load_design(path: str | os.PathLike[str] | Traversable) -> Design:
     entry = Path(path) if isinstance(path, (str, os.PathLike)) else path
     try:
         with entry.open("rb") as handle:
-            data = tomllib.load(handle)
+            raw = handle.read()
+        if raw.startswith(_BOM):   # Windows editors write one; TOML has no use for it
+            raw = raw[len(_BOM):]
+        data = tomllib.loads(raw.decode("utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise DesignFileError(f"{source}: invalid TOML: {exc}") from exc
     except (OSError, UnicodeDecodeError) as exc:
         raise DesignFileError(f"{source}: cannot read design file: {exc}") from exc
     return design_from_mapping(data, source)
+
+
+_BOM = b"\xef\xbb\xbf"
 
 
 def default_design_path() -> Traversable:

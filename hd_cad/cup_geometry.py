@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import Design
-from .errors import HdCadError
+from .errors import DesignError
 from .flexspline_section import bore_radius_mm, outer_loop
 from .geometry2d import Arc, Line, Loop
 from .profile import tooth_geometry
@@ -90,8 +90,8 @@ def min_radius_mm(loop: Loop) -> float:
     return best
 
 
-def _fail(key: str, value: float, rule: str) -> HdCadError:
-    return HdCadError(f"flexspline.{key} = {value:g}: {rule}")
+def _fail(key: str, value: float, rule: str) -> DesignError:
+    return DesignError(f"flexspline.{key} = {value:g}: {rule}")
 
 
 def cup_dimensions(design: Design) -> CupDimensions:
@@ -100,7 +100,7 @@ def cup_dimensions(design: Design) -> CupDimensions:
 
     Raises:
         NotAToothError: the tooth variables do not describe a tooth.
-        HdCadError: a proportion leaves no cup; the message names the ``flexspline.<key>``
+        DesignError: a proportion leaves no cup; the message names the ``flexspline.<key>``
             and its value.
     """
     gear = design.gear
@@ -174,7 +174,7 @@ def cup_profile(design: Design) -> np.ndarray:
     counter-clockwise in the (r, z) plane, r > 0 everywhere.
 
     Raises:
-        HdCadError: see :func:`cup_dimensions`.
+        DesignError: see :func:`cup_dimensions`.
     """
     c = cup_dimensions(design)
     return np.array([
@@ -202,7 +202,7 @@ def cup_volume_mm3(design: Design) -> float:
     revolved :func:`cup_profile`) - the bolt holes (cylinders through the hub thickness).
 
     Raises:
-        HdCadError: see :func:`cup_dimensions`.
+        DesignError: see :func:`cup_dimensions`.
     """
     c = cup_dimensions(design)
     holes = c.bolt_holes * math.pi * c.r_bolt_hole**2 * (c.z_hub - c.z_outer)

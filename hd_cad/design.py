@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-from .errors import HdCadError
+from .errors import DesignError
 
 #: Choices of the string-valued settings (design files are checked against these).
 WAVE_TYPES: tuple[str, ...] = ("cosine", "elliptical")
@@ -19,6 +19,14 @@ METHODS: tuple[str, ...] = ("ga", "de", "nsga2")
 FLANK_KINDS: tuple[str, ...] = ("bspline", "biarc")
 FLEXSPLINE_KINDS: tuple[str, ...] = ("ring", "cup")
 CONING_MODELS: tuple[str, ...] = ("straight", "none")
+
+#: Upper limits of the interference check's sampling (far past any useful resolution).
+MAX_CHECK_ANGLES = 100_000
+MAX_CHECK_ANGLES_3D = 3_600
+MAX_CHECK_SECTIONS = 200
+
+#: Teeth per flexspline sector when the design leaves the sector count to hd_cad.
+TEETH_PER_SECTOR = 10
 
 #: Names of the six design variables, in the order the optimiser uses.
 VARIABLES: tuple[str, ...] = ("rho_a_mm", "rho_f_mm", "gamma_deg", "h_l1_mm", "h_l2_mm", "K")
@@ -183,31 +191,31 @@ class RigidGearSpec:
     chamfer_mm: float = 0.3
 
     def check(self) -> None:
-        """Raise :class:`HdCadError` naming the first bad value."""
+        """Raise :class:`DesignError` naming the first bad value."""
         for name in ("backlash_mm", "tip_clearance_mm", "root_clearance_mm"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
-                raise HdCadError(f"rigid_gear.{name} = {v}: must be >= 0")
+                raise DesignError(f"rigid_gear.{name} = {v}: must be >= 0")
         if not (math.isfinite(self.tolerance_mm) and self.tolerance_mm > 0.0):
-            raise HdCadError(f"rigid_gear.tolerance_mm = {self.tolerance_mm}: must be > 0")
+            raise DesignError(f"rigid_gear.tolerance_mm = {self.tolerance_mm}: must be > 0")
         if self.flank not in FLANK_KINDS:
-            raise HdCadError(f"rigid_gear.flank = {self.flank!r}: must be one of "
+            raise DesignError(f"rigid_gear.flank = {self.flank!r}: must be one of "
                              f"{FLANK_KINDS}")
         if self.outer_diameter_mm is not None and not (math.isfinite(self.outer_diameter_mm)
                                                        and self.outer_diameter_mm > 0.0):
-            raise HdCadError(f"rigid_gear.outer_diameter_mm = {self.outer_diameter_mm}: "
+            raise DesignError(f"rigid_gear.outer_diameter_mm = {self.outer_diameter_mm}: "
                              "must be > 0")
         n = self.mounting_holes
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-            raise HdCadError(f"rigid_gear.mounting_holes = {n!r}: must be a whole number >= 0")
+            raise DesignError(f"rigid_gear.mounting_holes = {n!r}: must be a whole number >= 0")
         if not (math.isfinite(self.mounting_hole_diameter_mm)
                 and self.mounting_hole_diameter_mm > 0.0):
-            raise HdCadError(f"rigid_gear.mounting_hole_diameter_mm = "
+            raise DesignError(f"rigid_gear.mounting_hole_diameter_mm = "
                              f"{self.mounting_hole_diameter_mm}: must be > 0")
         for name in ("mounting_circle_diameter_mm", "chamfer_mm"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
-                raise HdCadError(f"rigid_gear.{name} = {v}: must be >= 0")
+                raise DesignError(f"rigid_gear.{name} = {v}: must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -221,11 +229,13 @@ class FlexsplineSpec:
     proportion to the pitch diameter d = m z1 and the rim wall t: cup length 0.8 d, cup wall
     0.7 t, diaphragm 2 x the cup wall, hub diameter 0.35 d, hub thickness 6 x the cup wall,
     hub bore 0.12 d, bolt circle 0.25 d, 8 bolt holes of 0.035 d.
-    ``n_sectors``: sectors the toothed ring is glued from (must divide z1).
+    ``n_sectors``: sectors the toothed ring is glued from (1 to z1; 0: about
+    :data:`TEETH_PER_SECTOR` teeth each); sectors hold whole teeth, their counts differing
+    by at most one where n_sectors does not divide z1.
     """
 
     kind: str = "ring"
-    n_sectors: int = 20
+    n_sectors: int = 0
     cup_length_mm: float = 0.0
     cup_wall_thickness_mm: float = 0.0
     diaphragm_thickness_mm: float = 0.0
@@ -235,6 +245,12 @@ class FlexsplineSpec:
     bolt_circle_diameter_mm: float = 0.0
     bolt_holes: int = 8
     bolt_hole_diameter_mm: float = 0.0
+
+    def sector_count(self, z_flexspline: int) -> int:
+        """The number of sectors for a flexspline of ``z_flexspline`` teeth."""
+        if self.n_sectors:
+            return self.n_sectors
+        return max(1, round(z_flexspline / TEETH_PER_SECTOR))
 
     def resolved(self, gear: GearData) -> "FlexsplineSpec":
         """A copy with every 0 replaced by its proportional default (mm)."""
@@ -279,26 +295,29 @@ class CheckSettings:
     reference_z_mm: float | None = None
 
     def check(self, gear: "GearData") -> None:
-        """Raise :class:`HdCadError` naming the first bad value."""
-        for name, lo in (("angles", 1), ("angles_3d", 0), ("sections", 1)):
+        """Raise :class:`DesignError` naming the first bad value."""
+        for name, lo, hi in (("angles", 1, MAX_CHECK_ANGLES),
+                             ("angles_3d", 0, MAX_CHECK_ANGLES_3D),
+                             ("sections", 1, MAX_CHECK_SECTIONS)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-                raise HdCadError(f"check.{name} = {v!r}: must be a whole number >= {lo}")
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise DesignError(f"check.{name} = {v!r}: must be a whole number >= {lo} and "
+                                  f"<= {hi}")
         if self.angles_3d > self.angles:
-            raise HdCadError(f"check.angles_3d = {self.angles_3d}: must be <= check.angles "
+            raise DesignError(f"check.angles_3d = {self.angles_3d}: must be <= check.angles "
                              f"= {self.angles}")
         for name in ("contact_tolerance_mm", "penetration_threshold_mm",
                      "overlap_volume_threshold_mm3"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
-                raise HdCadError(f"check.{name} = {v}: must be >= 0")
+                raise DesignError(f"check.{name} = {v}: must be >= 0")
         if not (math.isfinite(self.mesh_tolerance_mm) and self.mesh_tolerance_mm > 0.0):
-            raise HdCadError(f"check.mesh_tolerance_mm = {self.mesh_tolerance_mm}: must be > 0")
+            raise DesignError(f"check.mesh_tolerance_mm = {self.mesh_tolerance_mm}: must be > 0")
         if self.coning not in CONING_MODELS:
-            raise HdCadError(f"check.coning = {self.coning!r}: must be one of {CONING_MODELS}")
+            raise DesignError(f"check.coning = {self.coning!r}: must be one of {CONING_MODELS}")
         z = self.reference_z_mm
         if z is not None and not (math.isfinite(z) and 0.0 <= z <= gear.face_width_mm):
-            raise HdCadError(f"check.reference_z_mm = {z}: must lie on the face width "
+            raise DesignError(f"check.reference_z_mm = {z}: must lie on the face width "
                              f"[0, {gear.face_width_mm}]")
 
 

@@ -7,11 +7,12 @@ object is sent to each worker once; each worker evaluates a contiguous chunk of 
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 from dataclasses import fields
 
 import numpy as np
 
-from .errors import HdCadError
+from .errors import HdCadError, OptionError
 from .objective import FastEvaluation, FastObjective
 
 _WORKER_OBJECTIVE: FastObjective | None = None
@@ -44,8 +45,10 @@ class Evaluator:
 
     def __init__(self, objective: FastObjective, workers: int = 1,
                  dask_address: str | None = None, dask_timeout_s: float = 10.0):
-        if workers < 1:
-            raise HdCadError(f"workers must be >= 1, got {workers}")
+        cores = os.cpu_count() or 1
+        if not 1 <= workers <= cores:
+            raise OptionError(f"workers = {workers}: must be between 1 and this machine's "
+                              f"{cores} cores")
         self.objective = objective
         self.workers = workers
         self.dask_address = dask_address

@@ -76,13 +76,14 @@ def ring_section(gear: GearData, g: ToothGeometry) -> Section:
 def sector_sections(gear: GearData, g: ToothGeometry, n_sectors: int) -> list[Section]:
     """The ring cut into ``n_sectors`` sectors along radial lines through root-land middles.
 
-    Each sector holds z1 / n_sectors whole teeth (z1 must be divisible by n_sectors); the
-    sectors' areas add up to the ring's. A solid glued from sectors has end faces bounded by
+    Each sector holds whole teeth, floor or ceil of z1 / n_sectors (1 <= n_sectors <= z1);
+    the sectors' areas add up to the ring's. A solid glued from sectors has end faces bounded by
     many small wires instead of one huge one, which STEP readers import far faster.
     """
     z1 = gear.z_flexspline
-    if n_sectors < 1 or z1 % n_sectors:
-        raise ValueError(f"n_sectors must divide z_flexspline = {z1}, got {n_sectors}")
+    if not 1 <= n_sectors <= z1:
+        raise ValueError(f"n_sectors must be between 1 and z_flexspline = {z1}, got "
+                         f"{n_sectors}")
     r_m = gear.neutral_radius_mm
     pitch = 2.0 * math.pi / z1
     tooth = tooth_primitives(g, r_m)
@@ -91,11 +92,11 @@ def sector_sections(gear: GearData, g: ToothGeometry, n_sectors: int) -> list[Se
     first_half = Arc(root.center, root.radius, root.theta0, half)           # D' -> middle
     second_half = Arc(root.center, root.radius, root.theta0 + half, half)   # middle -> D
     r_bore = bore_radius_mm(gear)
-    per = z1 // n_sectors
+    bounds = [(k * z1) // n_sectors for k in range(n_sectors + 1)]
     out = []
     for k in range(n_sectors):
         items: list[Primitive] = []
-        start = k * per
+        start, per = bounds[k], bounds[k + 1] - bounds[k]
         # the root half-arc before the first tooth belongs to the previous tooth's root arc
         items.append(second_half.transformed((start - 1) * pitch))
         for i in range(start, start + per):

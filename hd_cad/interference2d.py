@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .resources import require_check_2d_memory
 from .deformation import section_positions_mm, section_wave, space_offset, tooth_phi_rad
 from .design import Design
 from .flexspline_section import tooth_primitives, bore_radius_mm
@@ -100,15 +101,20 @@ def _on_line(p: Line, x, y):
     return np.where((u >= 0.0) & (u <= 1.0), cross * cross / ll, np.inf)
 
 
-def _on_arc(p: Arc, x, y, r=None):
+def _on_arc(p: Arc, x, y, r=None, start: bool = True, end: bool = True):
     """Squared radial gap to an arc (sweep below pi) where the point lies between its end
-    rays, else inf; ``r``: the point's distance from the centre, if known."""
+    rays, else inf; ``r``: the point's distance from the centre, if known. ``start`` /
+    ``end`` False: that end is no end of the boundary (the curve runs on beyond it, as the
+    half-lands at the tooth's axis and the sector's edge do), so its ray limits nothing."""
     cx, cy = p.center
     vx, vy = x - cx, y - cy
     (sx, sy), (ex, ey) = p.start, p.end
     sgn = 1.0 if p.sweep >= 0.0 else -1.0
-    on = (sgn * ((sx - cx) * vy - (sy - cy) * vx) >= 0.0) & \
-         (sgn * (vx * (ey - cy) - vy * (ex - cx)) >= 0.0)
+    on = np.ones(np.shape(vx), dtype=bool)
+    if start:
+        on &= sgn * ((sx - cx) * vy - (sy - cy) * vx) >= 0.0
+    if end:
+        on &= sgn * (vx * (ey - cy) - vy * (ex - cx)) >= 0.0
     if r is None:
         r = np.sqrt(vx * vx + vy * vy)
     return np.where(on, (r - p.radius) ** 2, np.inf)
@@ -126,18 +132,28 @@ def sector_signed_distance(cell: ToothCell, x, y):
     The boundary (right half; |x| mirrors the left) is the chain of :attr:`ToothCell.right`;
     the distance is the least of the distances to its inner joints D, C, B, A and, where
     the foot of the perpendicular falls on a piece, to that piece (in the sector, a point's
-    foot on the root land or on the top land always falls on the half kept)."""
+    foot on the root land or on the top land always falls on the half kept).
+
+    The root half-land's start (the sector's edge) and the top half-land's end (the
+    tooth's axis) are no ends: the lands run on into the neighbour cell and the mirrored
+    half, so only their joint-side rays (D, A) limit them. Testing the axis ray too lost
+    the top land for points within rounding of the axis (its end ray computed from
+    cos(pi / 2) = 6e-17 passes ~1e-15 mm off it), where a symmetric pose (phi = k pi: mu = 0
+    and the tooth centred on a rigid space) puts the rigid root arc's middle sample: the
+    distance fell to corner A, 116 um instead of 7 um on a penetrating cup (issue 9)."""
     ax = np.abs(x)
     r = np.sqrt(ax * ax + y * y)
     d2 = None
     for jx, jy in cell.joints[1:-1]:
         dj = (ax - jx) ** 2 + (y - jy) ** 2
         d2 = dj if d2 is None else np.minimum(d2, dj)
-    for p in cell.right:
+    last = len(cell.right) - 1
+    for i, p in enumerate(cell.right):
         if isinstance(p, Line):
             d2 = np.minimum(d2, _on_line(p, ax, y))
         else:
-            d2 = np.minimum(d2, _on_arc(p, ax, y, r if p.center == (0.0, 0.0) else None))
+            d2 = np.minimum(d2, _on_arc(p, ax, y, r if p.center == (0.0, 0.0) else None,
+                                        start=i != 0, end=i != last))
     d = np.sqrt(d2)
     y1 = y - cell.r_m
     g = cell.g
@@ -248,8 +264,14 @@ def _pose_arrays(design: Design, thetas: np.ndarray, wave):
     (j near z1, or later angles) beta spans several spaces, so the pose is re-expressed in
     the space n = round(beta / pitch) further on (the rigid gear repeats every pitch)."""
     phi = np.stack([tooth_phi_rad(design.gear, t) for t in thetas])       # (A, z1)
-    p = poses(design.gear, wave, phi)
-    shift = space_offset(design.gear, p.beta) * (2.0 * math.pi / design.gear.z_rigid)
+    return space_poses(design.gear, wave, phi)
+
+
+def space_poses(gear, wave, phi):
+    """:func:`_pose_arrays` for teeth at the model's angles ``phi`` (rad, any shape;
+    flattened): each pose re-expressed in the frame of the rigid space nearest to it."""
+    p = poses(gear, wave, np.asarray(phi, dtype=float))
+    shift = space_offset(gear, p.beta) * (2.0 * math.pi / gear.z_rigid)
     beta, psi = p.beta - shift, p.psi - shift
     return (np.cos(psi).ravel(), np.sin(psi).ravel(),
             (p.rho * np.sin(beta)).ravel(), (p.rho * np.cos(beta)).ravel())
@@ -353,6 +375,7 @@ def check_2d(design: Design, rs: RigidSection, n_angles: int | None = None,
     settings.check(design.gear)
     n_angles = n_angles or settings.angles
     n_sections = n_sections or settings.sections
+    require_check_2d_memory(n_angles, n_sections, design.gear.z_flexspline)
     cell = cell or tooth_cell(design)
     rsm = rigid_samples(rs, design.gear.z_rigid)
     thetas = wave_angles_rad(n_angles)

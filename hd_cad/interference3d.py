@@ -124,15 +124,37 @@ def _edges(faces: np.ndarray) -> np.ndarray:
     return np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
 
 
+def _checked(make: Callable[[], object], what: str):
+    """The Manifold that ``make()`` returns, or MeshInputError ``"{what} (ErrorName)"`` when
+    it failed. manifold3d 3.x returns a Manifold with an error status (and its queries then
+    read as empty: a failed boolean would pass for no overlap); 4.x raises ManifoldError,
+    whose ``code`` is that status, from constructors, warps and queries (booleans stay
+    lazy: ``status()`` reads their error without raising in both)."""
+    import manifold3d
+
+    raised = getattr(manifold3d, "ManifoldError", None)      # 4.x only
+    try:
+        m = make()
+    except Exception as exc:
+        if raised is None or not isinstance(exc, raised):
+            raise
+        code = getattr(exc, "code", None)
+        raise MeshInputError(f"{what} ({code.name if code is not None else exc})") from None
+    status = m.status()
+    if status != manifold3d.Error.NoError:
+        raise MeshInputError(f"{what} ({status.name})")
+    return m
+
+
 def _manifold(mesh: Mesh, what: str):
     import manifold3d
 
-    m = manifold3d.Manifold(manifold3d.Mesh64(
+    problem = f"{what}: not a closed oriented 2-manifold mesh"
+    m = _checked(lambda: manifold3d.Manifold(manifold3d.Mesh64(
         vert_properties=np.ascontiguousarray(mesh.vertices),
-        tri_verts=np.ascontiguousarray(mesh.faces.astype(np.uint64))))
-    if m.status() != manifold3d.Error.NoError or m.is_empty():
-        raise MeshInputError(f"{what}: not a closed oriented 2-manifold mesh "
-                             f"({m.status().name})")
+        tri_verts=np.ascontiguousarray(mesh.faces.astype(np.uint64)))), problem)
+    if m.is_empty():
+        raise MeshInputError(f"{problem} ({manifold3d.Error.NoError.name})")
     return m
 
 
@@ -340,6 +362,7 @@ def crop_to_slab(mesh: Mesh, z_lo: float, z_hi: float) -> Mesh:
         m = m.trim_by_plane((0.0, 0.0, 1.0), z_lo)
     if z.max() > z_hi:
         m = m.trim_by_plane((0.0, 0.0, -1.0), -z_hi)
+    m = _checked(lambda: m, f"flexspline mesh cropped to z = {z_lo}..{z_hi} mm")
     if m.is_empty():
         raise MeshInputError(f"flexspline mesh: nothing of it lies in z = {z_lo}..{z_hi} mm")
     return _from_manifold(m)
@@ -649,13 +672,16 @@ def check_3d(design: Design, flex_mesh: Mesh | PreparedFlexspline, rigid_mesh: M
     t1 = time.perf_counter()
     for i, theta in enumerate(thetas):
         th = float(theta)
-        warped = base.warp_batch(lambda x, th=th: deform_vertices(design, th, x))
-        o = warped ^ rigid
+        at = f"flexspline mesh deformed at {math.degrees(th):.6g} deg"
+        warped = _checked(lambda th=th: base.warp_batch(
+            lambda x: deform_vertices(design, th, x)), at)
+        o = _checked(lambda: warped ^ rigid, f"{at}: intersection with the rigid gear mesh")
         v = o.volume() if not o.is_empty() else 0.0
         if v > EMPTY_VOLUME_MM3:
             vol[i] = v
-            below = [0.0] + [o.trim_by_plane((0.0, 0.0, -1.0), -float(c)).volume()
-                             for c in bounds[1:-1]] + [v]
+            cuts = [_checked(lambda c=c: o.trim_by_plane((0.0, 0.0, -1.0), -float(c)),
+                             f"{at}: overlap below z = {c:.6g} mm") for c in bounds[1:-1]]
+            below = [0.0] + [cut.volume() for cut in cuts] + [v]
             sec[i] = np.diff(below)
             n_tri[i] = o.num_tri()
             for j, z in enumerate(z_cut):

@@ -39,7 +39,7 @@ def _fit(x: np.ndarray, y: np.ndarray, lo: float, hi: float, degree: int):
     n = int(inside.sum())
     if n < degree + 1:
         raise ConjugateError(
-            f"only {n} branch points in the common domain [{lo:.6g}, {hi:.6g}] mm, "
+            f"tooth: only {n} branch points in the common domain [{lo:.6g}, {hi:.6g}] mm, "
             f"fewer than degree + 1 = {degree + 1}")
     return np.polynomial.Polynomial.fit(x[inside], y[inside], degree, domain=[lo, hi]), n
 
@@ -59,7 +59,7 @@ def paper_T(x_1, y_1, x_2, y_2, degree: int = 4, n_points: int = 50) -> TResult:
     lo, hi = common_domain(x_1, x_2)
     if not hi > lo:
         raise ConjugateError(
-            f"profiles 2 and 5 share no x2 domain (profile 2 spans [{x_1.min():.6g}, "
+            f"tooth: profiles 2 and 5 share no x2 domain (profile 2 spans [{x_1.min():.6g}, "
             f"{x_1.max():.6g}] mm, profile 5 [{x_2.min():.6g}, {x_2.max():.6g}] mm)")
     p1, n1 = _fit(x_1, y_1, lo, hi, degree)
     p2, n2 = _fit(x_2, y_2, lo, hi, degree)

@@ -93,11 +93,15 @@ def plot_profile(geometry: "ToothGeometry", design: "Design") -> "Figure":
             "B": sample_segment(g, "AB", np.array([1.0])),
             "C": sample_segment(g, "BC", np.array([1.0])),
             "D": sample_segment(g, "CD", np.array([1.0]))}
+    # B and C end the tangent BC, which can be a few hundredths of a mm tall (h_l1 + h_l2):
+    # B's label sits above its point and C's below its point, so the two never meet.
+    placement = {"B": ((8, 3), "bottom"), "C": ((8, -3), "top")}
     for name, f in ends.items():
         x, y = _f(f.x[0]), _f(f.y[0])
         ax.plot(x, y, "o", ms=6, mfc="white", mec="black", mew=1.4, zorder=5)
-        ax.annotate(name, (x, y), xytext=(8, 2), textcoords="offset points", fontsize=11,
-                    fontweight="bold", zorder=6)
+        offset, va = placement.get(name, ((8, 2), "baseline"))
+        ax.annotate(name, (x, y), xytext=offset, textcoords="offset points", fontsize=11,
+                    fontweight="bold", va=va, zorder=6)
 
     # Arc centres with the radii to their arcs' ends.
     centres = (("O_a", _f(g.x_Oa), _f(g.y_Oa), ("A", "B"), SEGMENT_COLORS["AB"]),
@@ -359,6 +363,16 @@ def _plot_deviation(ax: "Axes", points: "ConjugatePoints", design: "Design",
 # Optimisation
 # --------------------------------------------------------------------------------------------
 
+def _wrap_lines(lines: list[str], width_in: float, fontsize: float) -> str:
+    """``lines`` joined by newlines, each wrapped at the words to fit ``width_in`` inches at
+    ``fontsize`` points (DejaVu Sans averages about 0.55 em a character; 0.6 for margin)."""
+    import textwrap
+
+    chars = max(20, int(width_in * 72.0 / (0.6 * fontsize)))
+    return "\n".join(textwrap.fill(line, chars, break_long_words=False,
+                                    break_on_hyphens=False) for line in lines)
+
+
 def plot_convergence(result: "OptimizationResult") -> "Figure":
     """Best T (mm, log scale) per generation; with a Pareto front (NSGA-II), a second axes
     of T against the dual-conjugate length (mm)."""
@@ -387,9 +401,15 @@ def plot_convergence(result: "OptimizationResult") -> "Figure":
         ax.set_xlim(0.5, hist.size + 0.5)
     ax.xaxis.get_major_locator().set_params(integer=True)
     ax.legend(loc="upper right", fontsize=8.5)
-    ax.set_title(f"Convergence: {result.method}, seed {result.seed}, nfev {result.nfev}, "
-                 f"{result.n_generations} generations\nT = {result.T:.4g} mm, "
-                 f"T_ave = {result.T_ave:.4g} mm ({result.message})", fontsize=10)
+    # Wrapped to the axes' width: constrained layout makes room for more lines, not for a
+    # wider title (the optimiser's message alone can be 110 characters).
+    title_size = 10.0
+    ax_width_in = fig.get_figwidth() / (2 if pareto else 1) - 0.9
+    ax.set_title(_wrap_lines(
+        [f"Convergence: {result.method}, seed {result.seed}, nfev {result.nfev}, "
+         f"{result.n_generations} generations",
+         f"T = {result.T:.4g} mm, T_ave = {result.T_ave:.4g} mm ({result.message})"],
+        ax_width_in, title_size), fontsize=title_size)
 
     if axp is not None:
         T = np.asarray(result.pareto_T, dtype=float)
@@ -415,15 +435,19 @@ def plot_convergence(result: "OptimizationResult") -> "Figure":
 
 def plot_sensitivity(result: "SensitivityResult") -> "Figure":
     """One axes per design variable (2 x 3): T (mm, log) against the variable's change from
-    the centre (in its own unit), with the threshold, this model's tolerance range (shaded)
-    and the paper's range (vertical lines, where it falls inside the sweep)."""
+    the centre (in its own unit), with the threshold, this model's tolerance range (shaded
+    green) and the paper's tolerance about the same centre (shaded purple, dash-dot)."""
+    from matplotlib.colors import to_rgba
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
     from matplotlib.ticker import MaxNLocator
     from matplotlib.transforms import blended_transform_factory
 
-    from .sensitivity import PAPER_TOLERANCES
+    from .sensitivity import PAPER_OPTIMUM, paper_tolerance
 
+    # Hatched, so that where it lies over this model's (green) range both stay readable.
+    paper_style = dict(facecolor=to_rgba("#6a1b9a", 0.06), edgecolor="#6a1b9a", lw=1.0,
+                       ls="-.", hatch="//")
     fig = _new_figure(15.0, 8.6)
     axes = fig.subplots(2, 3)
     thr = result.threshold_T_mm
@@ -453,16 +477,14 @@ def plot_sensitivity(result: "SensitivityResult") -> "Figure":
         else:
             range_text = rf"${sym}$: T(centre) ≥ {thr:g} mm, no range"
 
-        paper = PAPER_TOLERANCES.get(sw.name)
+        # The paper's tolerance (its range less its optimum) about this sweep's centre: at
+        # the paper's point that is the paper's range itself; elsewhere (this model's
+        # optimum) the paper's absolute range would lie off the sweep.
+        tol = paper_tolerance(sw.name)
         paper_text = "paper: no range given"
-        if paper is not None:
-            vmin, vmax = float(dv.min()), float(dv.max())
-            inside = [v - c for v in paper if vmin <= v - c <= vmax]
-            for v in inside:
-                ax.axvline(v, color="#6a1b9a", lw=1.2, ls="-.", zorder=3)
-            paper_text = f"paper: [{paper[0]:g}, {paper[1]:g}]"
-            if len(inside) < 2:
-                paper_text += " off sweep" if not inside else " partly off sweep"
+        if tol is not None:
+            ax.axvspan(tol[0], tol[1], gid="paper_tolerance", zorder=1, **paper_style)
+            paper_text = f"paper: {PAPER_OPTIMUM[sw.name]:g} {tol[0]:+.3g}/{tol[1]:+.3g}"
 
         if np.any(ok):
             ax.set_yscale("log")
@@ -479,8 +501,7 @@ def plot_sensitivity(result: "SensitivityResult") -> "Figure":
                       label="T (fast objective), others fixed"),
                Line2D([], [], color="#d62728", ls="--", lw=1.0, label=f"threshold {thr:g} mm"),
                Patch(color="#81c784", alpha=0.45, label=f"this model: T < {thr:g} mm"),
-               Line2D([], [], color="#6a1b9a", ls="-.", lw=1.2,
-                      label="paper's range (PAPER_TOLERANCES)")]
+               Patch(**paper_style, label="the paper's tolerance (T < 0.01 mm), about the centre")]
     if any_missing:
         handles.append(Line2D([], [], color="#d62728", marker="x", ls="none",
                               label="no T (not a tooth or no common domain)"))

@@ -160,7 +160,7 @@ def tooth_geometry(gear: GearData, tooth: ToothVariables) -> ToothGeometry:
                       f"gamma_deg={tooth.gamma_deg}, h_l1_mm={tooth.h_l1_mm}, "
                       f"h_l2_mm={tooth.h_l2_mm}, K={tooth.K}")
             raise NotAToothError(
-                f"not a tooth: condition '{condition}' fails (margin {float(margin):.6g}) "
+                f"tooth: not a tooth: condition '{condition}' fails (margin {float(margin):.6g}) "
                 f"for {values}")
     return g
 

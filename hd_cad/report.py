@@ -65,17 +65,17 @@ def branches_markdown(points: ConjugatePoints) -> str:
 def metrics_markdown(m: Metrics) -> str:
     interval = ("none" if m.dual_interval_x_lo_mm is None else
                 f"x2 {m.dual_interval_x_lo_mm:.4f} .. {m.dual_interval_x_hi_mm:.4f} mm, "
-                f"{m.dual_interval_length_mm * 1e3:.1f} um along profile 5, "
+                f"{m.dual_interval_length_mm * 1e3:.1f} µm along profile 5, "
                 f"phi {_f(m.dual_phi2_deg[0])} .. {_f(m.dual_phi2_deg[1])} deg (profile 2), "
                 f"{_f(m.dual_phi5_deg[0])} .. {_f(m.dual_phi5_deg[1])} deg (profile 5)")
     return "\n".join([
         f"- T = {m.T:.4e} mm, T_ave = {m.T_ave:.4e} mm (degree {m.degree}, n = {m.n_points})",
         f"- common x2 domain of profiles 2 and 5: {m.common_domain_lo_mm:.4f} .. "
         f"{m.common_domain_hi_mm:.4f} mm (length {m.common_domain_length_mm:.4f} mm)",
-        f"- direct deviation (no polynomial): RMS {m.direct_rms_mm * 1e3:.3f} um, "
-        f"max {m.direct_max_mm * 1e3:.3f} um; largest normal gap {m.normal_gap_max_mm * 1e3:.3f} um",
+        f"- direct deviation (no polynomial): RMS {m.direct_rms_mm * 1e3:.3f} µm, "
+        f"max {m.direct_max_mm * 1e3:.3f} µm; largest normal gap {m.normal_gap_max_mm * 1e3:.3f} µm",
         f"- real contact: {m.real_fraction_2:.0%} of profile 2, {m.real_fraction_5:.0%} of profile 5",
-        f"- dual-conjugate interval (gap <= {m.gap_tolerance_mm * 1e3:g} um or both real): {interval}",
+        f"- dual-conjugate interval (gap <= {m.gap_tolerance_mm * 1e3:g} µm or both real): {interval}",
     ])
 
 
@@ -173,7 +173,7 @@ def build_markdown(build: dict) -> str:
         note = ""
         if "worst_flank_deviation_mm" in info:
             note = (f"{info['flank']} flanks within {info['worst_flank_deviation_mm'] * 1e3:.3f}"
-                    f" um of the real conjugate points; backlash {info['backlash_mm']} mm")
+                    f" µm of the real conjugate points; backlash {info['backlash_mm']} mm")
         elif "worst_outline_deviation_mm" in info:
             note = (f"cam radii {info['major_radius_mm']:.3f} / {info['minor_radius_mm']:.3f} mm")
         lines.append(f"| {name} | {info['volume_mm3']:.4f} | {info['expected_volume_mm3']:.4f} | "

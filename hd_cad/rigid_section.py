@@ -77,7 +77,7 @@ from scipy.optimize import brentq, fsolve, minimize_scalar
 from .biarc import end_tangent, fit_biarcs, fit_bspline, start_tangent
 from .conjugate import ConjugatePoints, cut_depth, solve
 from .design import FLANK_KINDS, Design, RigidGearSpec  # noqa: F401  (re-exported)
-from .errors import HdCadError
+from .errors import DesignError
 from .geometry2d import Arc, BSpline, Circle, Line, Loop, Primitive, Section
 from .kinematics import meshing, meshing_d_phi, poses, to_frame2
 from .profile import SEGMENTS, ToothGeometry, sample_segment, tooth_geometry
@@ -270,7 +270,7 @@ class _Kin:
             if s_new in (0.0, l3) or r_new >= r_prev:
                 break
             s_prev, ph_prev, r_prev = s_new, ph_new, r_new
-        raise HdCadError(f"the lowest contact (r = {rad(s0, phi0)[0]:.6f} mm) does not reach "
+        raise DesignError(f"the lowest contact (r = {rad(s0, phi0)[0]:.6f} mm) does not reach "
                          f"the tip circle r = {radius:.6f} mm and no tip path continues it: "
                          "the swept boundary between them is unknown")
 
@@ -328,7 +328,7 @@ def _monotone(r: np.ndarray, a: np.ndarray, tol_mm: float) -> np.ndarray:
             last = a[i]
             continue
         if (a[i] - last) * r[i] > tol_mm:
-            raise HdCadError(
+            raise DesignError(
                 "the rigid-gear flank is not a polar graph: ordered by radius its polar angle "
                 f"rises by {(a[i] - last) * r[i]:.3g} mm of arc at r = {r[i]:.6f} mm "
                 "(real branches overlap or cross)")
@@ -342,12 +342,12 @@ def _real_contacts(kin: _Kin, sol: ConjugatePoints):
     g = kin.g
     real = np.flatnonzero(sol.real)
     if real.size < 4:
-        raise HdCadError(f"the conjugate solution has {real.size} real contact points: "
+        raise DesignError(f"the conjugate solution has {real.size} real contact points: "
                          "too few for a rigid-gear flank")
     c = {"pts": np.column_stack([sol.x2_mm[real], sol.y2_mm[real]]), "s": sol.s_mm[real],
          "phi": sol.phi_rad[real], "seg": sol.segment[real]}
     if np.any(c["pts"][:, 0] <= 0.0):
-        raise HdCadError("a real conjugate point of the right flank lies left of the space "
+        raise DesignError("a real conjugate point of the right flank lies left of the space "
                          "centre line (x2 <= 0)")
 
     def order(c, mask=None):
@@ -423,7 +423,7 @@ def _junction(kin: _Kin, s_c: float, phi_c: float, phi_guess: float):
         ss, pa = fsolve(eqs, [s_c, phi_guess], xtol=1e-13)
     res = float(np.hypot(*eqs((ss, pa))))
     if res > 1e-9:
-        raise HdCadError("the flexspline tip corner's path does not meet the conjugate flank "
+        raise DesignError("the flexspline tip corner's path does not meet the conjugate flank "
                          f"near contact s = {s_c:.6f} mm, phi = {phi_c:.6f} rad "
                          f"(residual {res:.3g} mm)")
     ph = kin.phi_root(ss, phi_c)
@@ -464,7 +464,7 @@ def flank_boundary(design: Design, spec: RigidGearSpec | None = None,
     r_tip = r_root_land + spec.tip_clearance_mm
     r_top = float(c["r"][-1])
     if r_tip >= r_top:
-        raise HdCadError(f"tip circle radius {r_tip:.6f} mm (flexspline root land "
+        raise DesignError(f"tip circle radius {r_tip:.6f} mm (flexspline root land "
                          f"{r_root_land:.6f} mm + tip clearance) is not below the highest "
                          f"contact r = {r_top:.6f} mm: no flank is left")
     # the root wall: the tip corner's path above the highest contact stays inside it
@@ -474,7 +474,7 @@ def flank_boundary(design: Design, spec: RigidGearSpec | None = None,
     above = rA >= r_top
     margin = float(c["a"][-1] - aA[above].max()) if above.any() else math.inf
     if margin < -1e-9:
-        raise HdCadError(f"the flexspline tip corner passes {-margin:.3g} rad beyond the "
+        raise DesignError(f"the flexspline tip corner passes {-margin:.3g} rad beyond the "
                          "radial root wall above the highest contact point")
 
     # real points of the tip corner's path on the exit side, between the circles
@@ -503,7 +503,7 @@ def flank_boundary(design: Design, spec: RigidGearSpec | None = None,
         runs[k - 1][2] = runs[k + 1][2]
         del runs[k:k + 2]
     if runs[-1][0] != 0:
-        raise HdCadError("the highest part of the rigid-gear flank is not a contact")
+        raise DesignError("the highest part of the rigid-gear flank is not a contact")
 
     # the junctions between runs, from the bottom up: (point, tangent, phi on the path, angle)
     junctions = []
@@ -533,7 +533,7 @@ def flank_boundary(design: Design, spec: RigidGearSpec | None = None,
                 i0 = ref[a]
                 after = np.flatnonzero((grid > grid[i0]) & (np.hypot(*A.T) < r_tip))
                 if after.size == 0:
-                    raise HdCadError("the flexspline tip corner never withdraws below the "
+                    raise DesignError("the flexspline tip corner never withdraws below the "
                                      "tip circle")
                 phi_hi = brentq(h, grid[after[0] - 1], grid[after[0]], xtol=1e-15)
             phi_lo = above_j[2]
@@ -547,7 +547,7 @@ def flank_boundary(design: Design, spec: RigidGearSpec | None = None,
             r_hi = np.hypot(*above_j[0]) if above_j is not None else math.inf
             sel = np.flatnonzero((c["r"] > r_lo + 1e-9) & (c["r"] < r_hi - 1e-9))
             if sel.size == 0:
-                raise HdCadError(f"no contact between r = {r_lo:.6f} and {r_hi:.6f} mm")
+                raise DesignError(f"no contact between r = {r_lo:.6f} and {r_hi:.6f} mm")
             pts, tan = c["pts"][sel], c["tan"][sel]
             if below is not None:
                 p0, t0 = below[0][None], below[1][None]
@@ -556,7 +556,7 @@ def flank_boundary(design: Design, spec: RigidGearSpec | None = None,
                 # the contacts must go on below the tip circle (else the boundary between
                 # the lowest one and the circle is unknown)
                 if j == 0 or math.dist(c["pts"][j - 1], c["pts"][j]) > 2.0 * spacing:
-                    raise HdCadError(
+                    raise DesignError(
                         f"the lowest contact (r = {c['r'][j]:.6f} mm) does not reach the tip "
                         f"circle r = {r_tip:.6f} mm and no tip path continues it: the swept "
                         "boundary between them is unknown")
@@ -573,12 +573,12 @@ def flank_boundary(design: Design, spec: RigidGearSpec | None = None,
         kinds.append(TIP_PATH if kd == 1 else CONJUGATE)
     tip_cut = max(cuts) if cuts else -math.inf
     if tip_cut > 10.0 * kin.cut_tol:
-        raise HdCadError(f"the flexspline tip corner's path is covered by the tooth by "
+        raise DesignError(f"the flexspline tip corner's path is covered by the tooth by "
                          f"{tip_cut:.3g} mm: it is not the boundary of the swept region")
     allp = np.vstack([p if i == 0 else p[1:] for i, p in enumerate(pieces)])
     r_all, a_all = _polar(allp)
     if np.any(np.diff(r_all) <= 0) or not _monotone(r_all, a_all, 10.0 * kin.cut_tol).all():
-        raise HdCadError("the rigid-gear flank pieces do not join into one polar graph")
+        raise DesignError("the rigid-gear flank pieces do not join into one polar graph")
     steps = np.hypot(*np.diff(allp, axis=0).T)
     return FlankBoundary(
         pieces=tuple(pieces), tangents=tuple(tangents), kinds=tuple(kinds),
@@ -677,13 +677,13 @@ def _check_chamfer(spec: RigidGearSpec, r_root: float, r_out: float, width: floa
     if c == 0.0:
         return
     if r_out - c - r_root < MIN_WALL_MM:
-        raise HdCadError(
+        raise DesignError(
             f"rigid_gear.chamfer_mm = {c}: larger than the ring: it must leave at least "
             f"{MIN_WALL_MM} mm of the {r_out - r_root:.4f} mm wall between the root circle "
             f"(diameter {2 * r_root:.4f} mm) and the outside (diameter {2 * r_out:.4f} mm), "
             f"so at most {max(r_out - r_root - MIN_WALL_MM, 0.0):.4f} mm")
     if not 2.0 * c < width:
-        raise HdCadError(f"rigid_gear.chamfer_mm = {c}: the chamfers of both outer edges "
+        raise DesignError(f"rigid_gear.chamfer_mm = {c}: the chamfers of both outer edges "
                          f"must together be narrower than the face width {width} mm")
 
 
@@ -701,18 +701,18 @@ def _mounting_holes(spec: RigidGearSpec, r_root: float,
     where = (f"the root circle (diameter {2 * r_root:.4f} mm) and the outside (diameter "
              f"{2 * r_out:.4f} mm" + (f", {c} mm chamfer)" if c else ")"))
     if explicit and not r_root < r_m < r_in:
-        raise HdCadError(f"rigid_gear.mounting_circle_diameter_mm = "
+        raise DesignError(f"rigid_gear.mounting_circle_diameter_mm = "
                          f"{spec.mounting_circle_diameter_mm}: must lie between {where}")
     inner, outer = r_m - rh - r_root, r_in - (r_m + rh)
     if min(inner, outer) < w:
         if inner >= w and r_out - (r_m + rh) >= w:     # they would fit but for the chamfer
-            raise HdCadError(
+            raise DesignError(
                 f"rigid_gear.chamfer_mm = {c}: the chamfer reaches within {outer:.4f} mm of "
                 f"the mounting holes (diameter {d} mm on the {2 * r_m:.4f} mm circle); at "
                 f"least {w} mm is needed, so a chamfer of at most "
                 f"{r_out - r_m - rh - w:.4f} mm")
         d_max = 2.0 * (min(r_m - r_root, r_in - r_m) - w)
-        raise HdCadError(
+        raise DesignError(
             f"rigid_gear.mounting_hole_diameter_mm = {d}: the holes do not fit on the "
             f"mounting circle (diameter {2 * r_m:.4f} mm) between {where}: they leave "
             f"{min(inner, outer):.4f} mm of wall where at least {w} mm is needed; holes of at "
@@ -723,7 +723,7 @@ def _mounting_holes(spec: RigidGearSpec, r_root: float,
         if gap < w:
             q = (d + w) / (2.0 * r_m)
             n_max = math.floor(math.pi / math.asin(q) + 1e-9) if q < 1.0 else 1
-            raise HdCadError(
+            raise DesignError(
                 f"rigid_gear.mounting_holes = {n}: {n} holes of diameter {d} mm on the "
                 f"{2 * r_m:.4f} mm circle overlap or leave {gap:.4f} mm between neighbours "
                 f"where at least {w} mm is needed; at most {n_max} fit")
@@ -745,7 +745,7 @@ def rigid_gear_section(design: Design, spec: RigidGearSpec | None = None,
     r_root = root_radius_mm(design, spec)
     r_out = outer_radius_mm(design, spec, r_root)
     if not r_out > r_root:
-        raise HdCadError(f"rigid_gear.outer_diameter_mm = {2 * r_out}: must exceed the root "
+        raise DesignError(f"rigid_gear.outer_diameter_mm = {2 * r_out}: must exceed the root "
                          f"diameter {2 * r_root:.6f} mm")
     _check_chamfer(spec, r_root, r_out, gear.face_width_mm)
     holes, r_mount = _mounting_holes(spec, r_root, r_out)
@@ -773,7 +773,7 @@ def rigid_gear_section(design: Design, spec: RigidGearSpec | None = None,
     pitch = 2.0 * math.pi / z2
     tip_sweep = 2.0 * th_tip + pitch - math.pi
     if not tip_sweep > 0.0:
-        raise HdCadError(f"the rigid tooth has no tip land: the spaces overlap on the tip "
+        raise DesignError(f"the rigid tooth has no tip land: the spaces overlap on the tip "
                          f"circle r = {fb.tip_radius_mm:.6f} mm by "
                          f"{-tip_sweep * fb.tip_radius_mm:.4g} mm")
     root_arc = Arc((0.0, 0.0), fb.root_radius_mm, th_root, math.pi - 2.0 * th_root)
@@ -834,7 +834,7 @@ def _sector_bounds(rs: RigidSection, n_sectors: int, z2: int, cut_angle) -> list
             break
         bounds.append(k)
     if not bounds:
-        raise HdCadError(
+        raise DesignError(
             f"n_sectors = {n_sectors}: the sector cuts cannot all pass the "
             f"{len(holes)} mounting holes by {MIN_WALL_MM} mm (each sector must hold its "
             "holes whole); use fewer sectors")
@@ -856,7 +856,7 @@ def sector_sections(rs: RigidSection, n_sectors: int) -> list[Section]:
     items = rs.space_items
     z2 = len(rs.toothed_loop.items) // len(items)
     if not 1 <= n_sectors <= z2:
-        raise HdCadError(f"n_sectors must be between 1 and {z2}, got {n_sectors}")
+        raise DesignError(f"n_sectors must be between 1 and {z2}, got {n_sectors}")
     pitch = 2.0 * math.pi / z2
     tip = items[-1]                                   # the tip arc after space 0
     half = 0.5 * tip.sweep
@@ -891,7 +891,7 @@ def sector_sections(rs: RigidSection, n_sectors: int) -> list[Section]:
                 placed[j] += 1
         out.append(Section(Loop(tuple(loop)), tuple(mine)))
     if any(n != 1 for n in placed):       # cannot happen: the cuts clear every hole
-        raise HdCadError(f"mounting holes shared out to the sectors {placed} times")
+        raise DesignError(f"mounting holes shared out to the sectors {placed} times")
     return out
 
 

@@ -26,6 +26,27 @@ PAPER_TOLERANCES: dict[str, tuple[float, float]] = {
     "K": (1.18, 1.20),
 }
 
+#: The paper's optimum (its first table), about which :data:`PAPER_TOLERANCES` is given
+#: ("10.44 deg ± 0.01 deg", ..., "K 1.18 - 1.20").
+PAPER_OPTIMUM: dict[str, float] = {
+    "gamma_deg": 10.44,
+    "h_l1_mm": 0.01,
+    "h_l2_mm": 0.07,
+    "rho_a_mm": 0.71,
+    "rho_f_mm": 0.80,
+    "K": 1.18,
+}
+
+
+def paper_tolerance(name: str) -> tuple[float, float] | None:
+    """The paper's tolerance of variable ``name`` as changes from its optimum, (minus, plus)
+    in the variable's unit (e.g. (-0.01, 0.01) for gamma, (0.0, 0.02) for K); ``None`` where
+    the paper gives no range."""
+    rng, centre = PAPER_TOLERANCES.get(name), PAPER_OPTIMUM.get(name)
+    if rng is None or centre is None:
+        return None
+    return rng[0] - centre, rng[1] - centre
+
 
 @dataclass(frozen=True)
 class Sweep:

@@ -138,9 +138,14 @@ class EllipticalWave:
         theta_dd = (px * p2y - py * p2x) / rho**2 - 2.0 * theta_d * rho_d / rho
         normal_angle = np.arctan2(ny, nx)
         mu = np.angle(np.exp(1j * (normal_angle - theta)))
+        # arctan2 wraps theta into (-pi, pi]; the polar angle runs on with phi, a little
+        # ahead of or behind it (|nu| <= w0): theta - phi less its nearest multiple of
+        # 2 pi (none for |phi| < pi), so nu does not jump by 2 pi r_m at phi = pi, 3 pi
+        lag = theta - phi
+        lag = lag - 2.0 * math.pi * np.rint(lag / (2.0 * math.pi))
         return WaveState(
             phi=phi, rho=rho, rho_d=rho_d, rho_dd=rho_dd,
-            nu=r_m * (theta - phi), nu_d=r_m * (theta_d - 1.0), nu_dd=r_m * theta_dd,
+            nu=r_m * lag, nu_d=r_m * (theta_d - 1.0), nu_dd=r_m * theta_dd,
             mu=mu, mu_d=r_m * kappa - theta_d, mu_dd=r_m**2 * kappa_s - theta_dd,
         )
 

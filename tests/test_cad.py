@@ -111,9 +111,18 @@ def test_flexspline_has_200_teeth_counted_by_flank_faces(flex):
     assert len(kinds) == 8 * Z1 + extra_roots + n_sectors + 2 * n_sectors   # nothing else
 
 
-def test_sectors_must_divide_the_tooth_count():
-    with pytest.raises(CadError, match="n_sectors"):
-        flexspline_solid(DESIGN, n_sectors=7)
+def test_sectors_need_not_divide_the_tooth_count():
+    """7 sectors of 28 or 29 whole teeth: one valid solid of the ring's exact volume."""
+    solid = flexspline_solid(DESIGN, n_sectors=7)
+    area = ring_section(DESIGN.gear, GEOM).area()
+    assert kernel.volume(solid.wrapped) == pytest.approx(area * DESIGN.gear.face_width_mm,
+                                                         rel=1e-9)
+    planes = Counter(round(abs(nz), 9) for k, _, nz in kernel.face_kinds(solid.wrapped)
+                     if k == "plane")
+    assert planes[1.0] == 2 * 7
+    for bad in (0, Z1 + 1):
+        with pytest.raises(CadError, match="n_sectors"):
+            flexspline_solid(DESIGN, n_sectors=bad)
 
 
 def test_not_a_tooth_is_reported_before_the_kernel():

@@ -82,6 +82,7 @@ def test_check_table_in_the_design_file(tmp_path):
     (["--angles", "0"], "--angles"),
     (["--sections", "x"], "--sections"),
     (["--parts", "/no/such/folder"], "/no/such/folder"),
+    (["--foreign-parts"], "--foreign-parts needs --parts"),
 ])
 def test_bad_options_exit_2_without_output(tmp_path, capsys, extra, text):
     design = _write(tmp_path, Design())
@@ -179,15 +180,22 @@ def test_parts_of_the_design_pass_in_3d(tmp_path, built_parts):
 
 def test_machined_files_that_do_not_match_the_design_fail(tmp_path, built_parts, capsys):
     """The design says k = 1.05 (its own rigid gear would fit: 2D passes), but the rigid
-    gear in the folder was made for k = 1: the 3D check of the files finds the collision,
-    and the report says the engines disagree."""
+    gear in the folder was made for k = 1: refused by its parts.json, and checked on
+    purpose with --foreign-parts, the 3D check of the files finds the collision, and the
+    report says the engines disagree."""
     d = Design()
     d = replace(d, wave_generator=replace(d.wave_generator, deformation_coefficient=1.05),
                 check=replace(d.check, angles=6, angles_3d=2, sections=1))
     design = _write(tmp_path, d)
     out = tmp_path / "out"
-    assert main(["check", str(design), "--parts", str(built_parts), "--out", str(out)]) == 1
+    assert main(["check", str(design), "--parts", str(built_parts), "--out", str(out)]) == 2
+    assert "wave_generator.deformation_coefficient: built with 1.0, the design has 1.05" \
+        in capsys.readouterr().err
+    assert not out.exists()
+    assert main(["check", str(design), "--parts", str(built_parts), "--foreign-parts",
+                 "--out", str(out)]) == 1
     data = json.loads((out / "check.json").read_text())
+    assert data["parts"].startswith(f"foreign parts: STEP files in {built_parts}")
     failed = [c for c in data["cases"] if c["failures"]]
     assert sorted({c["angle_deg"] for c in failed}) == pytest.approx([0.0, 90.0])  # 3D
     assert all(c["penetration_mm"] == 0.0 for c in failed)          # 2D: its own gear

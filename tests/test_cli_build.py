@@ -26,7 +26,19 @@ def test_every_file_is_written(built):
     assert names == {"flexspline.step", "rigid_gear.step", "wave_generator.step",
                      "assembly.step", "flexspline.stl", "rigid_gear.stl",
                      "wave_generator.stl", "profiles.dxf", "build.json",
-                     "import_drive.FCMacro"}
+                     "import_drive.FCMacro", "parts.json"}
+
+
+def test_parts_json_lists_every_part_file(built):
+    from hd_cad.provenance import design_fingerprint, file_sha256
+    from hd_cad.config import load_design
+    record = json.loads((built / "parts.json").read_text())
+    assert record["design"] == design_fingerprint(load_design(DESIGN))
+    names = {p.name for p in built.iterdir()} - {"build.json", "import_drive.FCMacro",
+                                                 "parts.json"}
+    assert set(record["files"]) == names
+    for name, entry in record["files"].items():
+        assert entry["sha256"] == file_sha256(built / name), name
 
 
 def test_volumes_equal_section_area_times_width(built):
@@ -77,7 +89,8 @@ def test_one_part_one_format(tmp_path):
     out = tmp_path / "cam"
     assert main(["build", DESIGN, "--out", str(out),
                  "--parts", "wave_generator", "--formats", "step"]) == 0
-    assert {p.name for p in out.iterdir()} == {"wave_generator.step", "build.json"}
+    assert {p.name for p in out.iterdir()} == {"wave_generator.step", "build.json",
+                                               "parts.json"}
 
 
 @pytest.mark.parametrize("tail", [["--parts", "gearbox"], ["--formats", "iges"],

@@ -153,7 +153,7 @@ def test_schema_matches_dataclasses():
 
 
 NON_DEFAULT = Design(
-    gear=GearData(1.25, 120, 124, 1.1, 1.4, 1.9, 22.5),
+    gear=GearData(1.25, 120, 122, 1.1, 1.4, 1.9, 22.5),
     wave_generator=WaveGeneratorSpec("elliptical", 1.2),
     tooth=ToothVariables(1.5, 1.7, 7.3, 0.0, 0.05, 1.25, "tooth/slot"),
     objective=ObjectiveSettings(6, 3, 2.5e-4, 321, 45, 0.0),
@@ -234,8 +234,9 @@ def test_rho_bounds_given_or_omitted(tmp_path):
 ])
 def test_boundary_values_accepted(tmp_path, dotted, value):
     data = _with(dotted, value)
-    if dotted == "gear.z_flexspline":
+    if dotted == "gear.z_flexspline":   # a 5 mm gear: the rigid gear and the bearing scaled
         data["gear"]["z_rigid"] = 12
+        data["wave_generator"]["bearing_radial_thickness_mm"] = 0.4
     design = _load(tmp_path, data)
     table, key = dotted.split(".")
     assert getattr(getattr(design, table), key) == value
@@ -391,7 +392,7 @@ OUT_OF_RANGE = [
     ("rigid_gear.backlash_mm", -0.01), ("rigid_gear.outer_diameter_mm", 0.0),
     ("rigid_gear.flank", "nurbs"), ("rigid_gear.tolerance_mm", 0.0),
     ("rigid_gear.mounting_holes", -1), ("flexspline.kind", "bellows"),
-    ("flexspline.n_sectors", 0), ("flexspline.cup_length_mm", -5.0),
+    ("flexspline.n_sectors", -1), ("flexspline.cup_length_mm", -5.0),
     ("sensitivity.span", [0.05, 0.05, 0.0, 0.004, 0.004, 0.05]),
     ("sensitivity.span", [0.05, -0.05, 0.2, 0.004, 0.004, 0.05]),
 ]
@@ -459,7 +460,7 @@ def test_mapping_source_default_and_named():
     ("angles", 0, ">= 1"),
     ("angles_3d", 5, "check.angles"),
     ("coning", "cone", "one of"),
-    ("mesh_tolerance_mm", 0.0, "> 0"),
+    ("mesh_tolerance_mm", 0.0, ">= 0.001"),
     ("reference_z_mm", -1.0, ">= 0"),
 ])
 def test_bad_check_table_names_the_key(tmp_path, key, value, text):

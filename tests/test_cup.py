@@ -157,7 +157,7 @@ def test_cup_is_one_valid_solid_of_the_analytic_volume(cup):
 
 def test_cup_keeps_the_teeth_and_has_its_bolt_holes(cup):
     from hd_cad.cad import kernel
-    n_sectors = DESIGN.flexspline.n_sectors
+    n_sectors = DESIGN.flexspline.sector_count(Z1)
     kinds = kernel.face_kinds(cup.wrapped)
     cyl = Counter(round(r, 9) for k, r, _ in kinds if k == "cylinder")
     planes = Counter(round(abs(nz), 9) for k, _, nz in kinds if k == "plane")

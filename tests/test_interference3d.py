@@ -134,6 +134,46 @@ def test_bad_meshes_are_refused(paper):
         check_3d(paper["design"], paper["flex"], paper["rigid"], [0.0], [5.0, 1.0])
 
 
+# manifold3d 3.x hands back a Manifold with an error status, 4.x raises ManifoldError: the
+# check says the same in both (CI runs this file on the lowest and the newest allowed)
+
+def test_a_non_manifold_mesh_is_named_with_its_fault(paper):
+    fault = "not a closed oriented 2-manifold mesh (NotManifold)"
+    open_rigid = Mesh(paper["rigid"].vertices, paper["rigid"].faces[1:])
+    with pytest.raises(MeshInputError) as err:
+        check_3d(paper["design"], paper["flex"], open_rigid, [0.0])
+    assert str(err.value) == f"rigid gear mesh: {fault}"
+    faces = paper["flex"].faces.copy()
+    faces[0] = faces[0, ::-1]                       # one triangle facing inwards
+    flipped = Mesh(paper["flex"].vertices, faces)
+    with pytest.raises(MeshInputError) as err:
+        check_3d(paper["design"], flipped, paper["rigid"], [0.0])
+    assert str(err.value) == f"flexspline mesh: {fault}"
+    # the crop of a mesh reaching past the slab builds the manifold too
+    lifted = Mesh(paper["flex"].vertices + [0.0, 0.0, 1.0], faces)
+    with pytest.raises(MeshInputError) as err:
+        prepare_flexspline(paper["design"], lifted)
+    assert str(err.value) == f"flexspline mesh: {fault}"
+    empty = Mesh(np.zeros((0, 3)), np.zeros((0, 3)))
+    with pytest.raises(MeshInputError, match=r"^flexspline mesh: not a closed oriented"):
+        check_3d(paper["design"], empty, paper["rigid"], [0.0])
+
+
+def test_a_deformation_to_non_finite_vertices_is_refused_not_read_as_no_overlap(
+        paper, monkeypatch):
+    import hd_cad.interference3d as i3
+
+    def broken(design, theta, xyz):
+        out = deform_vertices(design, theta, xyz)
+        out[0] = np.nan
+        return out
+
+    monkeypatch.setattr(i3, "deform_vertices", broken)
+    with pytest.raises(MeshInputError) as err:
+        check_3d(paper["design"], paper["flex"], paper["rigid"], [math.radians(30.0)])
+    assert str(err.value) == "flexspline mesh deformed at 30 deg (NonFiniteVertex)"
+
+
 # --------------------------------------------------------------------------- volume
 
 def test_deformed_mesh_keeps_its_volume(paper):

@@ -56,3 +56,74 @@ def test_import_is_light():
             "'build123d') if m in sys.modules]; print(heavy); assert not heavy")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stdout + res.stderr
+
+
+# --------------------------------------------------------------------------- dependency ranges
+
+def _project() -> dict:
+    import tomllib
+
+    return tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+
+
+def _requirements(*extras: str) -> list:
+    """The runtime requirements and those of the extras named (packaging Requirements)."""
+    from packaging.requirements import Requirement
+
+    project = _project()
+    lines = list(project["dependencies"])
+    for extra in extras:
+        lines += project["optional-dependencies"][extra]
+    return [Requirement(line) for line in lines]
+
+
+def _lowest_constraints() -> dict[str, str]:
+    from packaging.utils import canonicalize_name
+
+    out = {}
+    for line in (ROOT / ".ci" / "constraints-lowest.txt").read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line:
+            name, sep, ver = line.partition("==")
+            assert sep and ver.strip(), f"constraints-lowest.txt: {line!r} is not NAME==VERSION"
+            out[canonicalize_name(name.strip())] = ver.strip()
+    return out
+
+
+def test_every_dependency_has_a_tested_range():
+    """Each requirement is a pin (==) or a range with a lower (>=) and an upper (<) bound."""
+    project = _project()
+    for req in _requirements(*project["optional-dependencies"]):
+        ops = {s.operator for s in req.specifier}
+        assert ops == {"=="} or ops == {">=", "<"}, f"{req}: want ==V or >=LOW,<HIGH"
+
+
+def test_lowest_constraints_pin_the_lower_bounds():
+    """.ci/constraints-lowest.txt pins each runtime and test requirement's lower bound."""
+    from packaging.utils import canonicalize_name
+    from packaging.version import Version
+
+    pins = _lowest_constraints()
+    lows = {}
+    for req in _requirements("test"):
+        low = [s.version for s in req.specifier if s.operator == ">="]
+        if low:
+            lows[canonicalize_name(req.name)] = low[0]
+    assert set(pins) == set(lows)
+    for name, low in lows.items():
+        assert Version(pins[name]) == Version(low), (name, pins[name], low)
+
+
+def test_installed_versions_lie_in_the_declared_ranges():
+    """What this environment runs (the newest in CI's main job, the lowest in its second)
+    is what pyproject.toml allows: a new major that slipped in shows here first."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    for req in _requirements("test"):
+        if req.marker is not None and not req.marker.evaluate():
+            continue
+        try:
+            have = version(req.name)
+        except PackageNotFoundError:
+            pytest.fail(f"{req.name} is not installed ({req})")
+        assert req.specifier.contains(have, prereleases=True), f"{req.name} {have}: not {req}"

@@ -2,20 +2,38 @@
 
 from __future__ import annotations
 
+import ast
 import math
+import re
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from hd_cad import api, plots
-from hd_cad.design import Design
+from hd_cad.config import load_design
+from hd_cad.design import Design, ToothVariables
 from hd_cad.optimize import optimize
 from hd_cad.profile import SEGMENTS
 from hd_cad.sensitivity import PAPER_TOLERANCES, sensitivity
+
+#: The paper's tolerance table as centre and offsets: "10.44 deg ± 0.01 deg", ..., "K 1.18 - 1.20"
+#: (its optimum, the centre of each range, is its first table's).
+PAPER_TABLE = {"rho_a_mm": (0.71, -0.01, 0.01), "rho_f_mm": (0.80, -0.01, 0.01),
+               "gamma_deg": (10.44, -0.01, 0.01), "h_l1_mm": (0.01, -0.0002, 0.0002),
+               "h_l2_mm": (0.07, -0.0002, 0.0002), "K": (1.18, 0.0, 0.02)}
+
+DESIGNS = Path(__file__).resolve().parents[1] / "templates" / "designs"
+
+#: This model's GA optimum (README, "The GA optimum"): far from the paper's point, with the
+#: tangent BC only h_l1 + h_l2 = 0.017 mm tall.
+GA_OPTIMUM = ToothVariables(rho_a_mm=0.8698, rho_f_mm=0.7329, gamma_deg=8.639, h_l1_mm=1.9e-5,
+                            h_l2_mm=0.01746, K=1.3)
 
 
 @pytest.fixture(scope="module")
@@ -67,6 +85,34 @@ def all_texts(ax) -> list[str]:
     return [t.get_text() for t in ax.texts]
 
 
+def drawn(fig: Figure):
+    """Draw ``fig`` on an Agg canvas; its renderer (for window extents)."""
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return canvas.get_renderer()
+
+
+def figure_strings(fig: Figure) -> list[str]:
+    """Every label, title, tick-free text and legend entry of ``fig`` (insets included)."""
+    out = [fig.get_suptitle()] if fig.get_suptitle() else []
+    for leg in fig.legends:
+        out += [t.get_text() for t in leg.get_texts()]
+    axes = list(fig.axes)
+    for ax in fig.axes:
+        axes += [c for c in ax.child_axes if c not in axes]
+    for ax in axes:
+        out += [ax.get_xlabel(), ax.get_ylabel(), ax.get_title(), ax.get_title("left"),
+                ax.get_title("right")]
+        out += [t.get_text() for t in ax.texts]
+        if ax.get_legend() is not None:
+            out += [t.get_text() for t in ax.get_legend().get_texts()]
+    return [t for t in out if t]
+
+
+#: "um" written as a unit (a word of its own), where "µm" is meant.
+UM_UNIT = re.compile(r"(?<![A-Za-zµ])um(?![A-Za-z])")
+
+
 def assert_png(fig: Figure, path, min_bytes: int = 5000) -> None:
     fig.savefig(path)
     data = path.read_bytes()
@@ -109,6 +155,24 @@ def test_plot_profile(design, tmp_path):
     assert f"{float(g.l3):.5f} mm" in box
     assert len(legend_texts(side)) == 6
     assert_png(fig, tmp_path / "profile.png")
+
+
+@pytest.mark.parametrize("case", ["paper_case.toml", "elliptical_example.toml", "ga_optimum"])
+def test_plot_profile_point_labels_do_not_overlap(case):
+    """Issue 9: the labels of B and C (ends of the short tangent BC) overlapped. The GA
+    optimum's BC is 0.017 mm tall, the paper's 0.08 mm."""
+    d = (Design().with_tooth(GA_OPTIMUM) if case == "ga_optimum"
+         else load_design(DESIGNS / case))
+    fig = plots.plot_profile(api.profile(d), d)
+    renderer = drawn(fig)
+    boxes = {t.get_text(): t.get_window_extent(renderer) for t in fig.axes[0].texts
+             if t.get_text() in ("A", "B", "C", "D")}
+    assert sorted(boxes) == ["A", "B", "C", "D"]
+    assert not boxes["B"].overlaps(boxes["C"])
+    names = sorted(boxes)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            assert not boxes[a].overlaps(boxes[b]), (a, b)
 
 
 # -------------------------------------------------------------------------------------------
@@ -209,6 +273,31 @@ def test_plot_convergence_nsga2_pareto(nsga2_result, tmp_path):
     assert_png(fig, tmp_path / "pareto.png")
 
 
+#: The GA's stall message, and the longest message an optimisation writes.
+STALL_MESSAGE = "best fitness changed by less than 0.01 over 50 generations"
+LONG_MESSAGE = STALL_MESSAGE + "; no design in the bounds gave usable profiles 2 and 5"
+
+
+@pytest.mark.parametrize("message", [None, STALL_MESSAGE, LONG_MESSAGE])
+@pytest.mark.parametrize("method", ["ga", "nsga2"])
+def test_plot_convergence_title_inside_the_figure(request, method, message):
+    """Issue 9: the convergence title ran off the figure (the message made it too wide)."""
+    result = request.getfixturevalue(f"{method}_result")
+    if message is not None:
+        result = replace(result, message=message)
+    fig = plots.plot_convergence(result)
+    renderer = drawn(fig)
+    fb = fig.bbox
+    for ax in fig.axes:
+        if not ax.get_title():
+            continue
+        e = ax.title.get_window_extent(renderer)
+        assert fb.x0 <= e.x0 and e.x1 <= fb.x1 and fb.y0 <= e.y0 and e.y1 <= fb.y1, (e, fb)
+    # The message is still in the title, whole (its words in order).
+    title = " ".join(fig.axes[0].get_title().split())
+    assert (message or result.message) in title
+
+
 # -------------------------------------------------------------------------------------------
 # sensitivity
 # -------------------------------------------------------------------------------------------
@@ -234,12 +323,14 @@ def test_plot_sensitivity(sens, tmp_path):
         assert any(np.allclose(ln.get_ydata(), sens.threshold_T_mm) for ln in horiz)
         # This model's tolerance range is shaded (the centre is below the threshold here).
         assert sw.lower is not None
-        assert len(ax.patches) == 1
-        # The paper's range at the paper's centre lies inside every sweep: two vertical lines.
+        assert len([p for p in ax.patches if p.get_gid() != "paper_tolerance"]) == 1
+        # The paper's range at the paper's centre: its tolerance about this centre is the
+        # paper's range itself.
         lo, hi = PAPER_TOLERANCES[sw.name]
-        vert = sorted(float(ln.get_xdata()[0]) for ln in ax.get_lines()
-                      if ln.get_linestyle() == "-.")
-        assert vert == pytest.approx([lo - sw.center, hi - sw.center], abs=1e-12)
+        (paper,) = [p for p in ax.patches if p.get_gid() == "paper_tolerance"]
+        xs = paper.get_patch_transform().transform(paper.get_path().vertices)[:, 0]
+        assert [xs.min(), xs.max()] == pytest.approx([lo - sw.center, hi - sw.center],
+                                                      abs=1e-12)
     assert_png(fig, tmp_path / "sensitivity.png", min_bytes=20000)
 
 
@@ -249,7 +340,55 @@ def test_plot_sensitivity_without_range(design):
     fig = plots.plot_sensitivity(s)
     for ax in fig.axes:
         assert "no range" in ax.get_title()
-        assert not ax.patches
+        assert not [p for p in ax.patches if p.get_gid() != "paper_tolerance"]
+
+
+@pytest.fixture(scope="module")
+def sens_ga(design):
+    """The sweeps at this model's GA optimum, where the paper's own ranges (at the paper's
+    point) fall outside every sweep."""
+    d = replace(design, sensitivity=replace(design.sensitivity, n_steps=5))
+    return sensitivity(d, center=GA_OPTIMUM)
+
+
+#: An internal upper-case identifier with an underscore (PAPER_TOLERANCES, T_MAX, ...).
+IDENTIFIER = re.compile(r"\b[A-Z][A-Z0-9]*_[A-Z0-9_]*\b")
+
+
+@pytest.mark.parametrize("which", ["sens", "sens_ga"])
+def test_plot_sensitivity_legend_in_plain_words(request, which):
+    """Issue 9: the legend named the paper's range by a module constant."""
+    fig = plots.plot_sensitivity(request.getfixturevalue(which))
+    texts = legend_texts(fig)
+    assert texts
+    for t in texts:
+        assert not IDENTIFIER.search(t), t
+    assert any("paper" in t for t in texts)
+
+
+@pytest.mark.parametrize("which", ["sens", "sens_ga"])
+def test_plot_sensitivity_draws_the_paper_tolerance_in_every_panel(request, which):
+    """Issue 9: the paper's range the legend names was drawn in no panel at the GA optimum
+    (its absolute values lie off every sweep there). Each panel shades the paper's
+    tolerance (its range less its optimum) about the sweep's centre."""
+    s = request.getfixturevalue(which)
+    fig = plots.plot_sensitivity(s)
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(axes) == len(s.sweeps) == 6
+    handles = fig.legends[0].legend_handles
+    for ax, sw in zip(axes, s.sweeps):
+        centre, minus, plus = PAPER_TABLE[sw.name]
+        assert PAPER_TOLERANCES[sw.name] == pytest.approx((centre + minus, centre + plus))
+        spans = [p for p in ax.patches if p.get_gid() == "paper_tolerance"]
+        assert len(spans) == 1
+        span = spans[0]
+        xs = span.get_patch_transform().transform(span.get_path().vertices)[:, 0]
+        assert xs.min() == pytest.approx(minus, abs=1e-12)      # x is the change from centre
+        assert xs.max() == pytest.approx(plus, abs=1e-12)
+        lo, hi = ax.get_xlim()
+        assert lo <= xs.min() and xs.max() <= hi                # inside the panel
+        assert any(h.get_facecolor() == span.get_facecolor() for h in handles
+                   if hasattr(h, "get_facecolor"))             # and in the legend
 
 
 def test_plots_leave_pyplot_alone():
@@ -259,3 +398,121 @@ def test_plots_leave_pyplot_alone():
             "plots.plot_profile(api.profile(d), d)\n"
             "assert 'matplotlib.pyplot' not in sys.modules\n")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# -------------------------------------------------------------------------------------------
+# interference check (hd_cad.check_plots)
+# -------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def check_case(design):
+    """The paper design's 2D check at 6 angles and 2 sections, and its worst case."""
+    from hd_cad.interference2d import check_2d, tooth_cell
+    from hd_cad.rigid_section import rigid_gear_section
+
+    rs = rigid_gear_section(design)
+    cell = tooth_cell(design)
+    d2 = check_2d(design, rs, n_angles=6, n_sections=2, cell=cell, areas=False)
+    a, si, j = np.unravel_index(np.argmin(d2.clearance_mm), d2.clearance_mm.shape)
+    worst = dict(theta_rad=math.radians(float(d2.theta_deg[a])), z_mm=float(d2.z_mm[si]),
+                 tooth=int(j), clearance_mm=float(d2.clearance_mm[a, si, j]))
+    return rs, cell, d2, worst
+
+
+def worst_pose_figure(design, check_case) -> Figure:
+    from hd_cad.check_plots import plot_worst_pose
+
+    rs, cell, _, worst = check_case
+    return plot_worst_pose(design, rs, cell, **worst)
+
+
+def test_check_angles_contact_ticks_are_whole_teeth(design, check_case):
+    """Issue 9: the teeth-in-contact axis had ticks like 38.5 teeth."""
+    from hd_cad.check_plots import plot_check_angles
+
+    d2 = check_case[2]
+    fig = plot_check_angles(d2, design.check)
+    drawn(fig)
+    ax = fig.axes[2]
+    assert "teeth" in ax.get_ylabel()
+    lo, hi = ax.get_ylim()
+    ticks = [t for t in ax.get_yticks() if lo <= t <= hi]
+    labels = [t.get_text().replace("\u2212", "-") for t in ax.get_yticklabels()
+              if t.get_text()]
+    assert len(ticks) >= 2 and labels
+    assert all(float(t).is_integer() for t in ticks), ticks
+    assert all(re.fullmatch(r"-?\d+", lbl) for lbl in labels), labels
+
+
+def test_no_plot_writes_um_for_microns(design, points, metrics, ga_result, nsga2_result, sens,
+                                       check_case):
+    """Issue 9: the check plots wrote "um" where the others write "µm"."""
+    from hd_cad import check_plots
+
+    d2 = check_case[2]
+    figs = {"profile": plots.plot_profile(api.profile(design), design),
+            "conjugate": plots.plot_conjugate(points, design, metrics),
+            "convergence": plots.plot_convergence(ga_result),
+            "pareto": plots.plot_convergence(nsga2_result),
+            "sensitivity": plots.plot_sensitivity(sens),
+            "check_angles": check_plots.plot_check_angles(d2, design.check),
+            "check_worst_pose": worst_pose_figure(design, check_case)}
+    for name, fig in figs.items():
+        texts = figure_strings(fig)
+        assert texts, name
+        for t in texts:
+            assert not UM_UNIT.search(t), (name, t)
+    assert any("µm" in t for t in figure_strings(figs["check_angles"]))
+    # Nor any string in the plot modules (labels built only on some inputs, too).
+    for module in (plots, check_plots):
+        tree = ast.parse(Path(module.__file__).read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str):
+                assert not UM_UNIT.search(node.value), (module.__name__, node.lineno,
+                                                        node.value)
+
+
+def _rgb(colour) -> tuple[float, ...]:
+    from matplotlib.colors import to_rgba
+
+    return tuple(round(c, 3) for c in to_rgba(colour)[:3])
+
+
+def _colours(artist) -> set[tuple[float, ...]]:
+    """The colours a reader sees of a patch (face, and edge if drawn) or a line (line if
+    drawn, markers if any)."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    out = set()
+    if isinstance(artist, Patch):
+        if artist.get_fill() and artist.get_facecolor()[3] > 0:
+            out.add(_rgb(artist.get_facecolor()))
+        if artist.get_linewidth() > 0 and artist.get_edgecolor()[3] > 0:
+            out.add(_rgb(artist.get_edgecolor()))
+    elif isinstance(artist, Line2D):
+        if artist.get_linestyle() not in ("None", "none", "", " "):
+            out.add(_rgb(artist.get_color()))
+        if artist.get_marker() not in (None, "None", "none", "", " "):
+            out.add(_rgb(artist.get_markeredgecolor()))
+    return out
+
+
+def test_worst_pose_has_a_legend_for_every_colour(design, check_case, tmp_path):
+    """Issue 9: the worst-pose picture had no legend for its colours."""
+    fig = worst_pose_figure(design, check_case)
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    assert len(legends) == 1
+    legend = legends[0]
+    texts = [t.get_text() for t in legend.get_texts()]
+    for word in ("flexspline", "rigid gear", f"tooth {check_case[3]['tooth']}", "closest"):
+        assert any(word in t for t in texts), (word, texts)
+    named = set().union(*(_colours(h) for h in legend.legend_handles))
+    ax = fig.axes[0]
+    drawn_artists = list(ax.patches) + list(ax.lines)
+    for inset in ax.child_axes:
+        drawn_artists += list(inset.patches) + list(inset.lines)
+    families = set().union(*(_colours(a) for a in drawn_artists))
+    assert len(families) >= 4
+    assert families <= named, families - named
+    assert_png(fig, tmp_path / "check_worst_pose.png")

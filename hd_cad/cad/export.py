@@ -12,7 +12,7 @@ import contextlib
 import os
 import re
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -94,15 +94,41 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         raise
 
 
+#: The header entity OpenCascade writes, replaced by :func:`_stamp_description`.
+_FILE_DESCRIPTION = re.compile(rb"FILE_DESCRIPTION\s*\((?:[^;']|'(?:[^']|'')*')*\)\s*;")
+
+
+def _step_string(text: str) -> str:
+    """``text`` as a STEP (ISO 10303-21) string literal: printable ASCII, quotes doubled."""
+    clean = "".join(c if " " <= c <= "~" else "?" for c in text)
+    return "'" + clean.replace("\\", "\\\\").replace("'", "''") + "'"
+
+
+def _stamp_description(path: Path, description: Sequence[str]) -> None:
+    """Replace the header's FILE_DESCRIPTION with ``description`` (one string per line);
+    nothing happens if the header has no FILE_DESCRIPTION."""
+    data = path.read_bytes()
+    end = data.find(b"ENDSEC;")
+    match = _FILE_DESCRIPTION.search(data, 0, end if end > 0 else 4096)
+    if match is None:
+        return
+    entity = ("FILE_DESCRIPTION((" + ",\n  ".join(map(_step_string, description))
+              + "),'2;1');").encode("ascii")
+    path.write_bytes(data[:match.start()] + entity + data[match.end():])
+
+
 def _write_step(shape: Shape, path: str | os.PathLike[str], what: str,
-                write_pcurves: bool) -> Path:
+                write_pcurves: bool, description: Sequence[str] | None = None) -> Path:
     with atomic_path(path) as tmp, kernel_errors(f"STEP export of {what}"):
         _b3d_export_step(shape, tmp, unit=Unit.MM, write_pcurves=write_pcurves)
+        if description:
+            _stamp_description(tmp, description)
     return Path(path)
 
 
 def export_step(shape: Any, path: str | os.PathLike[str], name: str, *,
-                write_pcurves: bool = False) -> Path:
+                write_pcurves: bool = False, description: Sequence[str] | None = None
+                ) -> Path:
     """Write one part as STEP (AP214, millimetres) with ``name`` as its product name.
 
     Args:
@@ -110,25 +136,41 @@ def export_step(shape: Any, path: str | os.PathLike[str], name: str, *,
             default: readers rebuild them (for these planes, cylinders and extrusions
             they are exact lines), and the flexspline's file is then 2.5 x smaller
             (2.6 MB), written 1.6 x and read 1.2 x faster.
+        description: lines for the header's FILE_DESCRIPTION instead of OpenCascade's
+            ``'Open CASCADE Model'`` (``hd-cad build`` writes what the part was built
+            from: the design's SHA-256, see :mod:`hd_cad.provenance`).
 
     Raises:
         OutputError: the file cannot be written. CadError: the kernel failed.
     """
-    return _write_step(_b3d(shape, name), path, name, write_pcurves)
+    return _write_step(_b3d(shape, name), path, name, write_pcurves, description)
 
 
 def export_assembly_step(parts: Mapping[str, Any], path: str | os.PathLike[str],
-                         name: str = "harmonic_drive", *, write_pcurves: bool = False) -> Path:
+                         name: str = "harmonic_drive", *, write_pcurves: bool = False,
+                         description: Sequence[str] | None = None) -> Path:
     """Write several parts as one STEP assembly, each a named component.
 
     The parts are placed as built: every part of the drive is built about the Z axis from
-    z = 0, so they sit coaxially.
+    z = 0, so they sit coaxially. ``description``: as for :func:`export_step`.
     """
     if not parts:
         raise CadError("an assembly needs at least one part")
     children = [_b3d(shape, part_name) for part_name, shape in parts.items()]
     assembly = Compound(children=children, label=name)
-    return _write_step(assembly, path, name, write_pcurves)
+    return _write_step(assembly, path, name, write_pcurves, description)
+
+
+def step_description(path: str | os.PathLike[str]) -> list[str]:
+    """The strings of a STEP file's FILE_DESCRIPTION (read from the header's text)."""
+    with open(path, "rb") as handle:
+        head = handle.read(16384)
+    match = _FILE_DESCRIPTION.search(head)
+    if match is None:
+        return []
+    inner = match.group(0).decode("ascii", "replace")
+    inner = inner[inner.index("((") + 2:inner.rindex("),")]
+    return [m.replace("''", "'") for m in re.findall(r"'((?:[^']|'')*)'", inner)]
 
 
 def export_stl(shape: Any, path: str | os.PathLike[str],

@@ -25,7 +25,7 @@ from ..geometry2d import Section
 from ..profile import tooth_geometry
 from . import kernel
 
-#: Sectors of the flexspline ring by default (200 teeth -> 10 teeth, 80 edges per sector).
+#: Sectors of the flexspline ring in :func:`flexspline_sections` unless told otherwise.
 DEFAULT_SECTORS = 20
 
 
@@ -75,7 +75,7 @@ def flexspline_sections(design: Design, n_sectors: int = DEFAULT_SECTORS) -> lis
 
     Raises:
         NotAToothError: the design's six variables do not describe a tooth.
-        CadError: ``n_sectors`` does not divide the tooth count.
+        CadError: ``n_sectors`` is not between 1 and the tooth count.
     """
     g = tooth_geometry(design.gear, design.tooth)
     if n_sectors == 1:
@@ -103,8 +103,8 @@ def flexspline_solid(design: Design, n_sectors: int | None = None, *,
 
     Args:
         design: the design (gear data, tooth variables and the ``[flexspline]`` table).
-        n_sectors: glued sectors of the ring (must divide ``z_flexspline``); 1 gives one
-            prism; None takes ``design.flexspline.n_sectors``.
+        n_sectors: glued sectors of the ring (1 to ``z_flexspline``); 1 gives one
+            prism; None takes the design's (:meth:`FlexsplineSpec.sector_count`).
         check: run the kernel's shape check.
 
     Raises:
@@ -116,7 +116,7 @@ def flexspline_solid(design: Design, n_sectors: int | None = None, *,
     from ..errors import HdCadError
 
     if n_sectors is None:
-        n_sectors = design.flexspline.n_sectors
+        n_sectors = design.flexspline.sector_count(design.gear.z_flexspline)
     kind = design.flexspline.kind
     if kind == "ring":
         return ring_solid(flexspline_sections(design, n_sectors), design.gear.face_width_mm,
@@ -153,11 +153,12 @@ def wave_generator_cam_solid(design: Design, *, width_mm: float | None = None,
     return ring_solid(outline.section, width, name="wave_generator_cam", check=check)
 
 
-def rigid_gear_solid(design: Design, *, n_sectors: int = DEFAULT_SECTORS,
+def rigid_gear_solid(design: Design, *, n_sectors: int | None = None,
                      check: bool = True, section=None) -> Solid:
     """The internal rigid gear: its tooth spaces are the region the flexspline tooth sweeps
     (:func:`hd_cad.rigid_section.rigid_gear_section`, default ``RigidGearSpec``), glued
-    from ``n_sectors`` sectors, face width ``design.gear.face_width_mm``, axis +Z from z = 0.
+    from ``n_sectors`` sectors (default: about one per 10 spaces), face width
+    ``design.gear.face_width_mm``, axis +Z from z = 0.
 
     ``section``: a :class:`~hd_cad.rigid_section.RigidSection` already computed for the
     design (saves solving the conjugate again).
@@ -176,7 +177,11 @@ def rigid_gear_solid(design: Design, *, n_sectors: int = DEFAULT_SECTORS,
     from ..rigid_section import rigid_gear_section
     from ..rigid_section import sector_sections as rigid_sectors
 
+    from ..design import TEETH_PER_SECTOR
+
     rs = section if section is not None else rigid_gear_section(design)
+    if n_sectors is None:
+        n_sectors = max(1, round(design.gear.z_rigid / TEETH_PER_SECTOR))
     sections = [rs.section] if n_sectors == 1 else rigid_sectors(rs, n_sectors)
     c = rs.spec.chamfer_mm
     width = design.gear.face_width_mm

@@ -37,6 +37,12 @@ def add_args(p: argparse.ArgumentParser) -> None:
                    help=f"absolute STL chord tolerance in mm (default {STL_TOLERANCE_MM})")
 
 
+def default_args() -> argparse.Namespace:
+    """The options of a plain ``hd-cad build``: every part, every format (``run`` builds
+    with these)."""
+    return argparse.Namespace(parts=PARTS, formats=FORMATS, stl_tolerance=STL_TOLERANCE_MM)
+
+
 def build_parts(design, parts: tuple[str, ...], log=print, points=None) -> dict:
     """The requested parts: {name: (transverse section, solid, info)}; ``points``: the
     design's conjugate points if already solved (the rigid gear needs them)."""
@@ -96,30 +102,46 @@ def expected_volume_mm3(design, name: str, solid_section_area: float) -> float:
 
 def run(args, stage, design, log=print) -> dict:
     """Build and write everything into the staging folder; returns the build summary."""
+    from .. import __version__
     from ..cad import kernel
     from ..cad.export import export_assembly_step, export_step, export_stl
     from ..dxf import section_to_dxf
+    from ..provenance import SIDECAR, design_fingerprint, parts_record
 
     macro = "step" in args.formats and set(args.parts) == set(PARTS)
     points = _conjugate_points(design) if macro else None
     built = build_parts(design, tuple(args.parts), log, points=points)
+    design_sha = design_fingerprint(design)["sha256"]
     summary = {"stl_tolerance_mm": args.stl_tolerance, "formats": list(args.formats),
-               "parts": {}}
+               "design_sha256": design_sha, "parts": {}}
+    written: dict[str, object] = {}     # file name -> path, for parts.json
+
+    def out(name: str):
+        written[name] = stage.path(name)
+        return written[name]
+
+    def header(what: str) -> list[str]:     # the STEP FILE_DESCRIPTION, for people
+        return [f"hd_cad {__version__}: {what}", "built from the design with sha256",
+                design_sha, f"(see {SIDECAR} beside this file)"]
+
     for name, (_, solid, info) in built.items():
         info["volume_mm3"] = kernel.volume(solid.wrapped)
         info["volume_rel_error"] = info["volume_mm3"] / info["expected_volume_mm3"] - 1.0
         t0 = time.perf_counter()
         if "step" in args.formats:
-            export_step(solid, stage.path(f"{name}.step"), name)
+            export_step(solid, out(f"{name}.step"), name, description=header(name))
         if "stl" in args.formats:
-            export_stl(solid, stage.path(f"{name}.stl"), args.stl_tolerance)
+            export_stl(solid, out(f"{name}.stl"), args.stl_tolerance)
         info["write_s"] = time.perf_counter() - t0
         summary["parts"][name] = info
     if "step" in args.formats and len(built) > 1:
-        export_assembly_step({n: b[1] for n, b in built.items()}, stage.path("assembly.step"))
+        export_assembly_step({n: b[1] for n, b in built.items()}, out("assembly.step"),
+                             description=header("assembly"))
     if "dxf" in args.formats:   # the whole outlines, without the sector cuts
         layers = {n: b[0] for n, b in built.items()}
-        summary["dxf_entities"] = section_to_dxf(layers, stage.path("profiles.dxf"))
+        summary["dxf_entities"] = section_to_dxf(layers, out("profiles.dxf"))
+    # what the files were built from, read by hd-cad check --parts (hd_cad.provenance)
+    stage.write_json(SIDECAR, parts_record(design, written))
     if macro:                   # the FreeCAD macro needs all three STEP files beside it
         summary["freecad_macro"] = _write_freecad_macro(args, stage, design, points, log)
     return summary

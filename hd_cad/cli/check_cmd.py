@@ -11,13 +11,11 @@ import math
 import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 
-from ..errors import HdCadError
+from ..errors import EXIT_INTERFERENCE, OptionError
+from ..design import MAX_CHECK_ANGLES, MAX_CHECK_ANGLES_3D, MAX_CHECK_SECTIONS
 from .argtypes import int_at_least
 
-#: Exit code of a check that found interference.
-EXIT_INTERFERENCE = 1
 #: The STEP files ``--parts DIR`` reads (``hd-cad build`` writes them).
 PART_FILES = {"flexspline": "flexspline.step", "rigid_gear": "rigid_gear.step"}
 
@@ -25,13 +23,19 @@ PART_FILES = {"flexspline": "flexspline.step", "rigid_gear": "rigid_gear.step"}
 def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--parts", metavar="DIR", dest="parts_dir",
                    help="check the STEP files hd-cad build wrote in DIR (flexspline.step, "
-                        "rigid_gear.step) instead of building the parts from the design")
-    p.add_argument("--angles", type=int_at_least(1), metavar="N",
+                        "rigid_gear.step) instead of building the parts from the design; "
+                        "refused unless DIR's parts.json says they were built from this "
+                        "design and are unchanged")
+    p.add_argument("--foreign-parts", action="store_true",
+                   help="with --parts: check the STEP files even if they were built from "
+                        "another design, changed since, or have no parts.json (a warning, "
+                        "and check.json says 'foreign parts')")
+    p.add_argument("--angles", type=int_at_least(1, MAX_CHECK_ANGLES), metavar="N",
                    help="wave-generator angles over half a turn (default: the design's, 360)")
-    p.add_argument("--angles-3d", type=int_at_least(0), metavar="N",
+    p.add_argument("--angles-3d", type=int_at_least(0, MAX_CHECK_ANGLES_3D), metavar="N",
                    help="of those, how many the 3D mesh engine checks (0: none; default: the "
                         "design's, 36)")
-    p.add_argument("--sections", type=int_at_least(1), metavar="M",
+    p.add_argument("--sections", type=int_at_least(1, MAX_CHECK_SECTIONS), metavar="M",
                    help="axial sections from z = 0 to the face width (default: the design's, 3)")
 
 
@@ -48,25 +52,41 @@ def settings_from_args(design, args):
     return replace(design, check=check)
 
 
-def _meshes(design, parts_dir, rs, log):
-    """Flexspline and rigid-gear meshes at the check's mesh tolerance, and their source."""
+def verify_parts(design, parts_dir, *, foreign_parts: bool = False, log=print):
+    """The ``--parts`` folder checked before any work (:func:`hd_cad.provenance.verify_parts`):
+    a :class:`~hd_cad.provenance.PartsCheck`, or HdCadError naming what is wrong. With
+    ``foreign_parts`` a mismatch is only a warning (through ``log``)."""
+    from ..provenance import verify_parts as verify
+    found = verify(parts_dir, design, PART_FILES, allow_foreign=foreign_parts,
+                   label=f"--parts {parts_dir}")
+    if found.foreign:
+        log(f"hd-cad check: warning: --foreign-parts: checking foreign parts in {parts_dir}: "
+            + "; ".join(found.problems))
+    return found
+
+
+def _parts_source(found, label: str | None) -> str:
+    """check.json's ``parts``: the folder (or ``label``), led by "foreign parts: " and
+    the reasons when they are not this design's (the details: ``parts_provenance``)."""
+    label = label or f"STEP files in {found.folder}"
+    if found.foreign:
+        return f"foreign parts: {label} ({'; '.join(found.problems)})"
+    return label
+
+
+def _meshes(design, found, rs, log):
+    """Flexspline and rigid-gear meshes at the check's mesh tolerance (of the verified
+    STEP files ``found``, else built from the design)."""
     from ..cad.mesh import mesh_from_step, part_meshes
     from ..interference3d import Mesh
 
     tol = design.check.mesh_tolerance_mm
-    if parts_dir is None:
+    if found is None:
         log("hd-cad check: building and meshing the parts of the design")
         flex, rigid = part_meshes(design, section=rs, tolerance_mm=tol)
-        return {"flexspline": flex, "rigid_gear": rigid}, "built from the design"
-    folder = Path(parts_dir)
-    paths = {n: folder / f for n, f in PART_FILES.items()}
-    for name, path in paths.items():
-        if not path.is_file():
-            raise HdCadError(f"--parts {parts_dir}: no {path.name} there (the {name} STEP "
-                             "file that hd-cad build writes)")
-    log(f"hd-cad check: meshing the STEP files in {folder}")
-    return ({n: Mesh(*mesh_from_step(p, tol)) for n, p in paths.items()},
-            f"STEP files in {folder}")
+        return {"flexspline": flex, "rigid_gear": rigid}
+    log(f"hd-cad check: meshing the STEP files in {found.folder}")
+    return {n: Mesh(*mesh_from_step(p, tol)) for n, p in found.paths.items()}
 
 
 def _mesh_info(d3, tol_mm: float) -> dict:
@@ -77,14 +97,19 @@ def _mesh_info(d3, tol_mm: float) -> dict:
             "setup_seconds": float(d3.setup_seconds)}
 
 
-def run_check(design, stage, *, parts_dir=None, parts_label: str | None = None, rs=None,
-              log=print, progress: bool = False):
+def run_check(design, stage, *, parts_dir=None, parts_label: str | None = None,
+              foreign_parts: bool = False, rs=None, log=print, progress: bool = False):
     """Check ``design`` and write check.json, junit.xml and the plots into ``stage``.
 
     ``parts_dir``: a folder with the STEP files to check in 3D (else the parts are built),
+    verified first of all (:func:`verify_parts`: the files there, unchanged, built from
+    ``design``; ``foreign_parts`` allows others with a warning);
     ``parts_label``: how the report names them (default: the folder);
     ``rs``: the design's rigid section, if computed. Returns the report.
     """
+    # --parts first of all: a wrong folder is refused before any 2D work (or import)
+    found = None if parts_dir is None else verify_parts(
+        design, parts_dir, foreign_parts=foreign_parts, log=log)
     from ..check_plots import plot_check_angles, plot_worst_pose
     from ..check_report import angles_3d_index, build_report
     from ..interference2d import check_2d, tooth_cell, wave_angles_rad
@@ -105,8 +130,9 @@ def run_check(design, stage, *, parts_dir=None, parts_label: str | None = None, 
     if s.angles_3d > 0:
         from ..interference3d import check_3d, prepare_flexspline
         t0 = time.perf_counter()
-        meshes, source = _meshes(design, parts_dir, rs, log)
-        source = parts_label or source
+        meshes = _meshes(design, found, rs, log)
+        source = "built from the design" if found is None else _parts_source(found,
+                                                                             parts_label)
         log(f"hd-cad check: 3D, meshes at {len(idx)} angles")
         flex = prepare_flexspline(design, meshes["flexspline"], z_sections_mm=d2.z_mm)
         d3 = check_3d(design, flex, meshes["rigid_gear"], wave_angles_rad(s.angles)[idx],
@@ -117,7 +143,10 @@ def run_check(design, stage, *, parts_dir=None, parts_label: str | None = None, 
         source = "2D only (no 3D angles)"
     report = build_report(s, d2, d3, parts_source=source, seconds_2d=t2, seconds_3d=t3,
                           mesh_info=mesh_info)
-    stage.write_json("check.json", _clean(report.to_dict()))
+    data = report.to_dict()
+    if found is not None:
+        data["parts_provenance"] = found.to_dict()
+    stage.write_json("check.json", _clean(data))
     stage.write_text("junit.xml", report.junit_xml())
     stage.save_figure("check_angles.png", plot_check_angles(d2, s, d3))
     worst = min(report.cases, key=lambda c: c.min_clearance_mm)
@@ -157,11 +186,12 @@ def cmd_check(args) -> int:
     from .output import staged_output
 
     design = settings_from_args(load_design(args.design), args)
+    foreign = getattr(args, "foreign_parts", False)
+    if foreign and args.parts_dir is None:
+        raise OptionError("--foreign-parts needs --parts DIR")
     api.profile(design)
-    if args.parts_dir is not None and not Path(args.parts_dir).is_dir():
-        raise HdCadError(f"--parts {args.parts_dir}: not a folder")
-    with staged_output(args.out) as stage:
-        report = run_check(design, stage, parts_dir=args.parts_dir,
+    with staged_output(args.out) as stage:    # run_check verifies --parts first of all
+        report = run_check(design, stage, parts_dir=args.parts_dir, foreign_parts=foreign,
                            log=lambda t: print(t, file=sys.stderr, flush=True),
                            progress=sys.stderr.isatty())
     print(summary_line(report) + f"; wrote {args.out}/check.json, junit.xml, "

@@ -1,21 +1,27 @@
 """The ``hd-cad`` command line: a thin layer over :mod:`hd_cad.api`.
 
-Exit codes: 0 success, 1 interference found (``check``, ``run``; every file still written),
-2 bad input (one-line message, no traceback), 130 interrupted.
+Exit codes (:mod:`hd_cad.errors`): 0 success; 1 interference found (``check``, ``run``;
+every file still written) and nothing else; 2 bad input (one line naming the file and key
+or the option, no traceback); 3 an internal error (one line; the traceback goes to a log
+file, or to stderr with ``--debug``); 4 out of memory; 130 interrupted (Ctrl-C), 143
+terminated (SIGTERM). A command that fails leaves its ``--out`` folder as it was.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import contextmanager
 from dataclasses import replace
 from typing import Sequence
 
 from .. import __version__
+from ..config import MAX_GENERATIONS, MAX_POPULATION
 from ..design import METHODS
+from ..errors import EXIT_INTERFERENCE, EXIT_OK, HdCadError
 from . import build_cmd, check_cmd, freecad_cmd
-from .argtypes import int_at_least, number_above
-from ..errors import HdCadError
+from .argtypes import int_at_least, number_above, workers_count
+from .failures import run_guarded
 
 
 _non_negative_float = number_above(0.0, inclusive=True)
@@ -32,12 +38,15 @@ def _add_design(p: argparse.ArgumentParser, optional: bool = False) -> None:
 
 def _add_optimizer(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", choices=METHODS, help="default: the design's")
-    p.add_argument("--seed", type=int_at_least(0), help="random seed (default: the design's)")
-    p.add_argument("--workers", type=int_at_least(1), default=1,
-                   help="evaluate populations on N processes")
+    p.add_argument("--seed", type=int_at_least(0, 2**32 - 1),
+                   help="random seed (default: the design's)")
+    p.add_argument("--workers", type=workers_count, default=1,
+                   help="evaluate populations on N processes (at most the machine's cores)")
     p.add_argument("--dask", metavar="ADDRESS", help="evaluate on the Dask scheduler at ADDRESS")
-    p.add_argument("--population", type=int_at_least(4), help="override the population size")
-    p.add_argument("--generations", type=int_at_least(1), help="override the generation limit")
+    p.add_argument("--population", type=int_at_least(4, MAX_POPULATION),
+                   help="override the population size")
+    p.add_argument("--generations", type=int_at_least(1, MAX_GENERATIONS),
+                   help="override the generation limit")
     p.add_argument("--min-overlap", type=_non_negative_float, metavar="MM",
                    help="minimum common x2 domain of profiles 2 and 5 (mm)")
     p.add_argument("--no-polish", action="store_true", help="skip the local polish")
@@ -45,10 +54,20 @@ def _add_optimizer(p: argparse.ArgumentParser) -> None:
                    help="progress bar (default: when stderr is a terminal)")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block), exit code 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="hd-cad", description="Design double-circular-arc harmonic drive gears.")
     parser.add_argument("--version", action="version", version=f"hd-cad {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="on an internal error, print the traceback (default: write it "
+                             "to a log file and print one line)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     p = sub.add_parser("conjugate", help="conjugate rigid-gear profile, branches and metrics")
     _add_design(p)
@@ -150,6 +169,34 @@ def cmd_sensitivity(args) -> int:
     return 0
 
 
+_RUN_STEPS = ("the conjugate profile of the design's tooth", "optimising",
+              "the sensitivity study at the optimum", "building the parts of the optimum",
+              "the interference check of the STEP files just written")
+_RUN_FOLDERS = ("design/", "optimum/", "sensitivity/", "parts/", "check/")
+
+
+class _RunSteps:
+    """Numbered progress lines for ``run``; a step's bad input names the step and what the
+    finished steps left in ``--out``."""
+
+    def __init__(self, stage, out: str):
+        self.stage, self.out, self.done = stage, out, 0
+
+    @contextmanager
+    def step(self, detail: str = ""):
+        k = self.done
+        _say(f"hd-cad run: {k + 1}/{len(_RUN_STEPS)} {_RUN_STEPS[k]}{detail}")
+        try:
+            yield
+        except HdCadError as err:
+            kept = (f"the results of steps 1-{k} are kept in {self.out}: "
+                    f"{', '.join(_RUN_FOLDERS[:k])}" if k else "nothing was written")
+            raise type(err)(f"step {k + 1}/{len(_RUN_STEPS)} ({_RUN_STEPS[k]}) failed: {err}"
+                            f" ({kept})") from err
+        self.done += 1
+        self.stage.keep()
+
+
 def cmd_run(args) -> int:
     from .. import api
     from ..report import run_report
@@ -160,37 +207,37 @@ def cmd_run(args) -> int:
     design = _with_overrides(_load(args.design), args)
     api.profile(design)
     with staged_output(args.out) as stage:
-        _say("hd-cad run: 1/5 conjugate profile of the design's tooth")
-        points = api.conjugate(design)
-        m = api.metrics(design, points)
-        write_design_outputs(stage, design, points, m, prefix="design/")
-        _say(f"hd-cad run: 2/5 optimising ({args.method or design.optimizer.method})")
-        result = _optimize(design, args)
-        best = api.optimized_design(design, result)
-        best_points = api.conjugate(best)
-        best_m = api.metrics(best, best_points)
-        write_optimum_outputs(stage, design, best, result, best_m, prefix="optimum/")
-        write_design_outputs(stage, best, best_points, best_m, prefix="optimum/")
-        _say("hd-cad run: 3/5 sensitivity study at the optimum")
-        sens = sensitivity(best)
-        write_sensitivity_outputs(stage, sens, prefix="sensitivity/")
-        _say("hd-cad run: 4/5 building the parts of the optimum design")
-        build_args = argparse.Namespace(parts=build_cmd.PARTS, formats=build_cmd.FORMATS,
-                                        stl_tolerance=build_cmd.STL_TOLERANCE_MM)
-        summary = build_cmd.run(build_args, _Prefixed(stage, "parts/"), best, log=_say)
-        write_json_summary(stage, "parts/build.json", summary)
-        _say("hd-cad run: 5/5 interference check of the STEP files just written")
-        check = check_cmd.run_check(best, _Prefixed(stage, "check/"),
-                                    parts_dir=stage.root / "parts",
-                                    parts_label="STEP files in parts/", log=_say,
-                                    progress=_progress(args))
+        steps = _RunSteps(stage, args.out)
+        with steps.step():
+            points = api.conjugate(design)
+            m = api.metrics(design, points)
+            write_design_outputs(stage, design, points, m, prefix="design/")
+        with steps.step(f" ({args.method or design.optimizer.method})"):
+            result = _optimize(design, args)
+            best = api.optimized_design(design, result)
+            best_points = api.conjugate(best)
+            best_m = api.metrics(best, best_points)
+            write_optimum_outputs(stage, design, best, result, best_m, prefix="optimum/")
+            write_design_outputs(stage, best, best_points, best_m, prefix="optimum/")
+        with steps.step():
+            sens = sensitivity(best)
+            write_sensitivity_outputs(stage, sens, prefix="sensitivity/")
+        with steps.step():
+            summary = build_cmd.run(build_cmd.default_args(), _Prefixed(stage, "parts/"),
+                                    best, log=_say)
+            write_json_summary(stage, "parts/build.json", summary)
+        with steps.step():
+            check = check_cmd.run_check(best, _Prefixed(stage, "check/"),
+                                        parts_dir=stage.root / "parts",
+                                        parts_label="STEP files in parts/", log=_say,
+                                        progress=_progress(args))
         stage.write_text("report.md", run_report(design, points, m, result, best, best_points,
                                                  best_m, sens, summary,
                                                  check_cmd.summary_line(check)))
     print(f"design tooth: T = {m.T:.4e} mm; optimum: T = {best_m.T:.4e} mm "
           f"({result.method}, {result.nfev} evaluations, {result.wall_s:.1f} s); "
           f"{check_cmd.summary_line(check)}; report: {args.out}/report.md")
-    return 0 if check.passed else check_cmd.EXIT_INTERFERENCE
+    return EXIT_OK if check.passed else EXIT_INTERFERENCE
 
 
 def cmd_build(args) -> int:
@@ -242,14 +289,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:              # argparse: usage errors exit 2, --help exits 0
         return int(exc.code or 0)
-    try:
-        return COMMANDS[args.command](args)
-    except HdCadError as err:
-        print(f"hd-cad {args.command}: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"hd-cad {args.command}: interrupted; no output written", file=sys.stderr)
-        return 130
+    return run_guarded(args.command, lambda: COMMANDS[args.command](args),
+                       design_source=_design_source(args), debug=args.debug)
+
+
+def _design_source(args) -> str:
+    """The design file a command reads, as error messages name it."""
+    path = getattr(args, "design", None)
+    if path is not None:
+        return str(path)
+    if args.command == "run":
+        from ..config import default_design_path
+        return str(default_design_path())
+    return ""
 
 
 if __name__ == "__main__":             # pragma: no cover

@@ -1,8 +1,11 @@
 """Writing a command's outputs whole or not at all.
 
-Files are written into a hidden staging folder beside the output folder and moved into it
-only when the command has succeeded; on any error the staging folder is removed and the
-output folder is left as it was.
+Files are written into a hidden staging folder inside the output folder and moved out of
+it only when the command has succeeded; on any error the staging folder is removed and the
+output folder is left as it was, except that on bad input found late (a
+:class:`~hd_cad.errors.HdCadError`) the files a command marked as complete with
+:meth:`Staging.keep` land (``hd-cad run`` keeps the steps that finished before a later one
+failed); an interruption or a crash leaves nothing.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-from ..errors import OutputError
+from ..errors import HdCadError, OutputError
 
 
 class Staging:
@@ -26,6 +29,12 @@ class Staging:
     def __init__(self, root: Path):
         self.root = root
         self.names: list[str] = []
+        self.kept = 0
+
+    def keep(self) -> None:
+        """Mark every file written so far as complete: it lands even if the command fails
+        later."""
+        self.kept = len(self.names)
 
     def path(self, name: str) -> Path:
         """Where to write ``name`` (a relative path; subfolders are created)."""
@@ -73,14 +82,22 @@ def staged_output(out_dir) -> Iterator[Staging]:
         tmp = Path(tempfile.mkdtemp(prefix=".hd-cad-staging-", dir=out))
     except OSError as err:
         raise OutputError(f"--out {str(out)!r}: {err.strerror or err}") from err
+    stage = Staging(tmp)
     try:
-        stage = Staging(tmp)
-        yield stage
-        for name in stage.names:
-            target = out / name
-            target.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(tmp / name, target)
+        try:
+            yield stage
+        except HdCadError:          # a late step's bad input: the finished steps land
+            _commit(tmp, out, stage.names[:stage.kept])
+            raise
+        _commit(tmp, out, stage.names)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
         if created and out.is_dir() and not any(out.iterdir()):
             out.rmdir()
+
+
+def _commit(tmp: Path, out: Path, names: list[str]) -> None:
+    for name in names:
+        target = out / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(tmp / name, target)
