@@ -14,7 +14,7 @@ import numpy as np
 from hd_cad import api
 from hd_cad.design import VARIABLES
 from hd_cad.errors import HdCadError
-from hd_cad.objective import OK, FastObjective
+from hd_cad.model.objective import OK, FastObjective
 
 
 def main(n: int = 80) -> None:

@@ -3,7 +3,7 @@
     python benchmarks/bench_cad.py [--no-peers] [--out DIR]
 
 Times, in one run: the flexspline (20 glued sectors, the default, and 1 sector), the wave
-generator cam and, when :mod:`hd_cad.rigid_section` is importable, the rigid gear (its 2D
+generator cam and, when :mod:`hd_cad.sections.rigid` is importable, the rigid gear (its 2D
 section timed separately); then the peers' 200-tooth involute spur gears at module 0.5 and
 the same face width, built, checked and written to STEP, if ``py-gearworks`` and
 ``bd-warehouse`` are installed. Prints the issue's targets (flexspline and rigid gear
@@ -22,7 +22,7 @@ from pathlib import Path
 from hd_cad.cad import kernel
 from hd_cad.cad.export import export_step, export_stl, import_step
 from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
-from hd_cad.config import load_default_design
+from hd_cad.io.design_file import load_default_design
 
 STL_TOLERANCE_MM = 0.01
 
@@ -72,7 +72,7 @@ HEADER = (f"{'part':<28} {'build':>6} {'check':>6} {'STEP':>6} {'import':>7} {'S
 
 def _rigid_gear(design):
     """(section seconds, the rigid section) of the rigid gear."""
-    from hd_cad.rigid_section import rigid_gear_section
+    from hd_cad.sections.rigid import rigid_gear_section
     rs, t = _timed(lambda: rigid_gear_section(design))
     return t, rs
 

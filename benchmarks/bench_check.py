@@ -27,17 +27,17 @@ import numpy as np
 
 from hd_cad.cad.mesh import tessellate
 from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid
-from hd_cad.config import load_default_design
-from hd_cad.deformation import deform_xyz
-from hd_cad.interference2d import check_2d, wave_angles_rad
-from hd_cad.interference3d import (
+from hd_cad.io.design_file import load_default_design
+from hd_cad.check.deformation import deform_xyz
+from hd_cad.check.engine2d import check_2d, wave_angles_rad
+from hd_cad.check.engine3d import (
     Mesh,
     _manifold,
     check_3d,
     prepare_flexspline,
     slab_widths_mm,
 )
-from hd_cad.rigid_section import rigid_gear_section
+from hd_cad.sections.rigid import rigid_gear_section
 
 
 def _timed(fn):

@@ -22,8 +22,8 @@ import time
 from pathlib import Path
 
 from hd_cad.cli.main import main as hd_cad
-from hd_cad.config import default_design_path
-from hd_cad.freecad_macro import FCSTD_NAME, MACRO_NAME
+from hd_cad.io.design_file import default_design_path
+from hd_cad.io.freecad_macro import FCSTD_NAME, MACRO_NAME
 
 TARGET_S = 10.0
 _PART = re.compile(r"hd_cad macro: (\w+) <- (\S+): .*\(([\d.]+) s\)")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 
 from hd_cad import api
-from hd_cad.optimize import optimize
+from hd_cad.optimize.optimizers import optimize
 
 
 def main() -> None:

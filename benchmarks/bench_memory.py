@@ -16,9 +16,9 @@ import tracemalloc
 from dataclasses import replace
 
 from hd_cad.design import Design
-from hd_cad.interference2d import check_2d
+from hd_cad.check.engine2d import check_2d
 from hd_cad.resources import available_memory_bytes, check_2d_bytes
-from hd_cad.rigid_section import rigid_gear_section
+from hd_cad.sections.rigid import rigid_gear_section
 
 
 def main() -> None:

@@ -14,7 +14,7 @@ import numpy as np
 
 from hd_cad import api
 from hd_cad.design import VARIABLES
-from hd_cad.objective import FastObjective
+from hd_cad.model.objective import FastObjective
 
 
 def _median_time(fn, repeats: int) -> float:

@@ -18,7 +18,7 @@ from scipy.optimize import minimize_scalar
 
 from hd_cad import api
 from hd_cad.errors import HdCadError
-from hd_cad.objective import FastObjective
+from hd_cad.model.objective import FastObjective
 
 
 def row(label: str, design) -> str:

@@ -10,13 +10,13 @@
 
 from __future__ import annotations
 
-from .config import load_default_design, load_design
-from .conjugate import ConjugatePoints, solve
-from .design import Design
-from .metrics import Metrics, dual_conjugate_metrics
-from .optimize import OptimizationResult, optimize
-from .profile import ToothGeometry, tooth_geometry
-from .sensitivity import SensitivityResult, sensitivity
+from hd_cad.io.design_file import load_default_design, load_design
+from hd_cad.model.conjugate import ConjugatePoints, solve
+from hd_cad.design import Design
+from hd_cad.model.metrics import Metrics, dual_conjugate_metrics
+from hd_cad.optimize.optimizers import OptimizationResult, optimize
+from hd_cad.model.profile import ToothGeometry, tooth_geometry
+from hd_cad.optimize.sensitivity import SensitivityResult, sensitivity
 
 __all__ = ["load_design", "default_design", "profile", "conjugate", "metrics", "optimize",
            "sensitivity", "optimized_design", "Design", "ToothGeometry", "ConjugatePoints",

@@ -1,6 +1,6 @@
 """Frozen design objects: gear data, wave generator, the six tooth variables, settings.
 
-A :class:`Design` is what a design file becomes (see :mod:`hd_cad.config`). Lengths are in
+A :class:`Design` is what a design file becomes (see :mod:`hd_cad.io.design_file`). Lengths are in
 millimetres and angles in degrees at this interface (names say so); the model works in
 radians inside.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-from .errors import DesignError
+from hd_cad.errors import DesignError
 
 #: Choices of the string-valued settings (design files are checked against these).
 WAVE_TYPES: tuple[str, ...] = ("cosine", "elliptical")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 
-from .errors import ResourceLimitError
+from hd_cad.errors import ResourceLimitError
 
 #: The 2D check holds its rigid samples and one chunk of poses against them (bytes), per
 #: (angle, tooth) pose of one section its pose arrays and temporaries, and per (angle,

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import sys
 
-from hd_cad.config import load_design
+from hd_cad.io.design_file import load_design
 from hd_cad.errors import HdCadError
 
 
@@ -22,9 +22,9 @@ def main(path: str) -> None:
         from hd_cad.cad import kernel
         from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
         from hd_cad.cli.build_cmd import expected_volume_mm3
-        from hd_cad.flexspline_section import ring_section
-        from hd_cad.profile import tooth_geometry
-        from hd_cad.rigid_section import rigid_gear_section
+        from hd_cad.sections.flexspline import ring_section
+        from hd_cad.model.profile import tooth_geometry
+        from hd_cad.sections.rigid import rigid_gear_section
 
         out = {"status": "ok"}
         stage = "flexspline"

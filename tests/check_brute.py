@@ -1,6 +1,6 @@
-"""Brute-force 2D interference figures for the tests, independent of hd_cad.interference2d:
+"""Brute-force 2D interference figures for the tests, independent of hd_cad.check.engine2d:
 the whole deformed flexspline outline (every primitive of every tooth, densely sampled,
-each point mapped by hd_cad.deformation) against the densely sampled rigid boundary, with
+each point mapped by hd_cad.check.deformation) against the densely sampled rigid boundary, with
 shapely doing the geometry."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
 
-from hd_cad.deformation import deform_xy
-from hd_cad.flexspline_section import outer_loop
-from hd_cad.profile import tooth_geometry
+from hd_cad.check.deformation import deform_xy
+from hd_cad.sections.flexspline import outer_loop
+from hd_cad.model.profile import tooth_geometry
 
 PER_PRIMITIVE = 200       # flexspline points per primitive (chord error ~ 2 nm)
 PER_RIGID = 600           # rigid points per primitive

@@ -2,7 +2,7 @@
 
 import pytest
 
-from hd_cad.config import load_default_design
+from hd_cad.io.design_file import load_default_design
 from hd_cad.design import Design
 
 

@@ -1,7 +1,7 @@
 """Shared helpers for the profile / wave / kinematics / conjugate tests.
 
 Nothing here re-implements the model: these are small utilities (sampling the flank at an
-arbitrary arc length s through :func:`hd_cad.profile.sample_segment`, central differences,
+arbitrary arc length s through :func:`hd_cad.model.profile.sample_segment`, central differences,
 a few valid tooth designs) so that the tests can compare the package against independent
 numerical computations.
 """
@@ -14,7 +14,7 @@ from dataclasses import replace
 import numpy as np
 
 from hd_cad.design import Design, GearData, ToothVariables
-from hd_cad.profile import SEGMENTS, FlankSamples, sample_segment
+from hd_cad.model.profile import SEGMENTS, FlankSamples, sample_segment
 
 PAPER_GEAR = GearData()
 PAPER_TOOTH = ToothVariables()

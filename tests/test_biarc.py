@@ -1,6 +1,6 @@
 """Biarc and B-spline fitting against independently computed deviations.
 
-The deviations here do not use hd_cad.biarc's own distance code: every primitive is turned
+The deviations here do not use hd_cad.sections.biarc's own distance code: every primitive is turned
 into a parametric function from its stored data, sampled densely, and the nearest sample is
 refined by a bounded scalar minimisation of the distance.
 """
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from scipy.interpolate import BSpline as ScipyBSpline
 
-from hd_cad.biarc import fit_biarcs, fit_bspline
-from hd_cad.geometry2d import Arc, BSpline, Line
+from hd_cad.sections.biarc import fit_biarcs, fit_bspline
+from hd_cad.sections.primitives import Arc, BSpline, Line
 
 TOL = 1e-3
 

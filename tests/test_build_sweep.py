@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hd_cad.config import design_to_toml
+from hd_cad.io.design_file import design_to_toml
 from hd_cad.design import VARIABLES, Design
 
 pytest.importorskip("build123d")

@@ -36,13 +36,13 @@ from hd_cad.cad.export import (
 )
 from hd_cad.cad.kernel import CadError
 from hd_cad.cad.parts import flexspline_solid, ring_solid, wave_generator_cam_solid
-from hd_cad.cam_section import cam_outline
-from hd_cad.config import load_default_design
+from hd_cad.sections.cam import cam_outline
+from hd_cad.io.design_file import load_default_design
 from hd_cad.design import GearData
 from hd_cad.errors import HdCadError, NotAToothError, OutputError
-from hd_cad.flexspline_section import bore_radius_mm, ring_section
-from hd_cad.geometry2d import Arc, BSpline, Circle, Line, Loop, Section
-from hd_cad.profile import tooth_geometry
+from hd_cad.sections.flexspline import bore_radius_mm, ring_section
+from hd_cad.sections.primitives import Arc, BSpline, Circle, Line, Loop, Section
+from hd_cad.model.profile import tooth_geometry
 
 ROOT = Path(__file__).resolve().parents[1]
 DESIGN = load_default_design()
@@ -220,7 +220,7 @@ def test_glued_sectors_keep_their_faces_and_add_up():
 def test_fast_sector_sweep_equals_the_boolean_glue():
     """ring_solid sweeps sectors that share their cut edges as one shell; the boolean fuse
     of separate sector prisms (kernel.glue) must give the same solid."""
-    from hd_cad.flexspline_section import sector_sections
+    from hd_cad.sections.flexspline import sector_sections
     gear = replace(DESIGN.gear, z_flexspline=40)
     sectors = sector_sections(gear, GEOM, 8)
     fast = ring_solid(sectors, WIDTH, name="fast")
@@ -531,7 +531,7 @@ def test_cadquery_functions_and_registered_method():
 # ---------------------------------------------------------------- import weight
 
 def test_import_hd_cad_cad_is_light():
-    code = ("import sys, hd_cad, hd_cad.cad, hd_cad.dxf; "
+    code = ("import sys, hd_cad, hd_cad.cad, hd_cad.io.dxf; "
             "heavy = [m for m in ('OCP', 'cadquery', 'build123d', 'ezdxf') if m in sys.modules];"
             " assert not heavy, heavy; from hd_cad.cad import CadError; "
             "assert 'OCP' in sys.modules")
@@ -556,7 +556,7 @@ def test_rigid_gear_part_in_both_front_ends():
     from hd_cad.cad import kernel
     from hd_cad.cad.build123d_parts import RigidGear
     from hd_cad.cad.cadquery_plugin import rigid_gear
-    from hd_cad.rigid_section import rigid_gear_section
+    from hd_cad.sections.rigid import rigid_gear_section
 
     rs = rigid_gear_section(DESIGN)
     expected = rs.section.area() * DESIGN.gear.face_width_mm - rs.chamfer_volume_mm3

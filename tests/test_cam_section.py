@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from shapely.geometry import Polygon
 
-from hd_cad.cam_section import cam_outline, cam_points
+from hd_cad.sections.cam import cam_outline, cam_points
 from hd_cad.design import Design
 from hd_cad.errors import HdCadError
-from hd_cad.metrics import polyline_distance
-from hd_cad.wave import make_wave_generator
+from hd_cad.model.metrics import polyline_distance
+from hd_cad.model.wave import make_wave_generator
 
 BEARING_MM = 6.0
 

@@ -9,7 +9,7 @@ from xml.etree import ElementTree as ET
 import pytest
 
 from hd_cad.cli.main import main
-from hd_cad.config import design_to_toml, load_design
+from hd_cad.io.design_file import design_to_toml, load_design
 from hd_cad.design import Design
 
 

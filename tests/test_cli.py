@@ -10,7 +10,7 @@ from dataclasses import replace
 import pytest
 
 from hd_cad.cli.main import main
-from hd_cad.config import design_to_toml, load_design
+from hd_cad.io.design_file import design_to_toml, load_design
 from hd_cad.design import VARIABLES, Design
 
 
@@ -174,8 +174,8 @@ def test_failure_mid_command_leaves_no_files(tmp_path, small_design_file, monkey
     def boom(*a, **k):
         raise HdCadError("simulated failure while plotting")
 
-    import hd_cad.plots
-    monkeypatch.setattr(hd_cad.plots, "plot_conjugate", boom)
+    import hd_cad.report.plots
+    monkeypatch.setattr(hd_cad.report.plots, "plot_conjugate", boom)
     out = tmp_path / "o"
     out.mkdir()
     (out / "old.txt").write_text("old")

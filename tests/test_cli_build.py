@@ -7,7 +7,7 @@ import json
 import pytest
 
 from hd_cad.cli.main import main
-from hd_cad.config import default_design_path
+from hd_cad.io.design_file import default_design_path
 
 pytest.importorskip("build123d")
 
@@ -30,8 +30,8 @@ def test_every_file_is_written(built):
 
 
 def test_parts_json_lists_every_part_file(built):
-    from hd_cad.provenance import design_fingerprint, file_sha256
-    from hd_cad.config import load_design
+    from hd_cad.io.provenance import design_fingerprint, file_sha256
+    from hd_cad.io.design_file import load_design
     record = json.loads((built / "parts.json").read_text())
     assert record["design"] == design_fingerprint(load_design(DESIGN))
     names = {p.name for p in built.iterdir()} - {"build.json", "import_drive.FCMacro",

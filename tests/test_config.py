@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from hd_cad import config
-from hd_cad.config import (
+from hd_cad.io import design_file as config
+from hd_cad.io.design_file import (
     default_design_path,
     design_from_mapping,
     design_to_toml,

@@ -12,11 +12,11 @@ import pytest
 import shapely
 from shapely.ops import unary_union
 
-from hd_cad import conjugate
+from hd_cad.model import conjugate
 from hd_cad.design import Design
-from hd_cad.kinematics import flank_matrix, meshing, meshing_d_phi, pose_matrix, poses, to_frame2
-from hd_cad.profile import SEGMENTS, outline, tooth_geometry
-from hd_cad.wave import make_wave_generator
+from hd_cad.model.kinematics import flank_matrix, meshing, meshing_d_phi, pose_matrix, poses, to_frame2
+from hd_cad.model.profile import SEGMENTS, outline, tooth_geometry
+from hd_cad.model.wave import make_wave_generator
 
 from helpers import flank_at_s, segment_bounds
 

@@ -2,7 +2,7 @@
 
 Numbers are checked against computations that do not use the kernel: the ring section's
 exact area times the face width plus the cup body's analytic volume
-(:func:`hd_cad.cup_geometry.cup_volume_mm3`), and an independent sum of cylinders.
+(:func:`hd_cad.sections.cup.cup_volume_mm3`), and an independent sum of cylinders.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hd_cad.config import design_to_toml
-from hd_cad.cup_geometry import (
+from hd_cad.io.design_file import design_to_toml
+from hd_cad.sections.cup import (
     cup_dimensions,
     cup_profile,
     cup_volume_mm3,
@@ -26,8 +26,8 @@ from hd_cad.cup_geometry import (
 )
 from hd_cad.design import Design, FlexsplineSpec
 from hd_cad.errors import HdCadError
-from hd_cad.flexspline_section import bore_radius_mm, outer_loop, ring_section
-from hd_cad.profile import tooth_geometry
+from hd_cad.sections.flexspline import bore_radius_mm, outer_loop, ring_section
+from hd_cad.model.profile import tooth_geometry
 
 DESIGN = replace(Design(), flexspline=FlexsplineSpec(kind="cup"))
 GEAR = DESIGN.gear

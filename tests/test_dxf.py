@@ -13,12 +13,12 @@ ezdxf = pytest.importorskip("ezdxf")
 
 from scipy.interpolate import make_interp_spline
 
-from hd_cad.config import load_default_design
-from hd_cad.dxf import arc_angles_deg, section_to_dxf
+from hd_cad.io.design_file import load_default_design
+from hd_cad.io.dxf import arc_angles_deg, section_to_dxf
 from hd_cad.errors import OutputError
-from hd_cad.flexspline_section import bore_radius_mm, ring_section
-from hd_cad.geometry2d import Arc, BSpline, Circle, Line, Loop, Section
-from hd_cad.profile import tooth_geometry
+from hd_cad.sections.flexspline import bore_radius_mm, ring_section
+from hd_cad.sections.primitives import Arc, BSpline, Circle, Line, Loop, Section
+from hd_cad.model.profile import tooth_geometry
 
 DESIGN = load_default_design()
 RING = ring_section(DESIGN.gear, tooth_geometry(DESIGN.gear, DESIGN.tooth))

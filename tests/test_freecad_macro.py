@@ -20,9 +20,9 @@ from pathlib import Path
 import pytest
 
 from hd_cad import api
-from hd_cad import freecad_macro as fm
+from hd_cad.io import freecad_macro as fm
 from hd_cad.cli.main import main
-from hd_cad.config import default_design_path
+from hd_cad.io.design_file import default_design_path
 from hd_cad.errors import HdCadError
 
 DESIGN = str(default_design_path())

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from hd_cad.cli.main import main
-from hd_cad.config import default_design_path
+from hd_cad.io.design_file import default_design_path
 
 pytestmark = pytest.mark.slow
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hd_cad.design import Design
-from hd_cad.geometry2d import Arc, BSpline, Line, Loop
+from hd_cad.sections.primitives import Arc, BSpline, Line, Loop
 
 
 def test_each_primitive_reversed_samples_backwards():
@@ -19,7 +19,7 @@ def test_each_primitive_reversed_samples_backwards():
 
 
 def test_reversed_loop_is_closed_with_negated_area():
-    from hd_cad.cam_section import cam_outline
+    from hd_cad.sections.cam import cam_outline
 
     loop = cam_outline(Design(), 8.0).section.outer
     back = loop.reversed()

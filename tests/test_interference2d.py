@@ -13,16 +13,16 @@ from shapely.geometry import LineString, Polygon
 
 from check_brute import (PER_PRIMITIVE, deformed_flexspline, overlap_area, rigid_boundary,
                          tooth_clearance)
-from hd_cad.config import load_default_design
-from hd_cad.deformation import (cell_of, deform_xy, section_coefficient, section_wave,
+from hd_cad.io.design_file import load_default_design
+from hd_cad.check.deformation import (cell_of, deform_xy, section_coefficient, section_wave,
                                 tooth_phi_rad)
-from hd_cad.flexspline_section import outer_loop
-from hd_cad.interference2d import (cell_signed_distance, check_2d, tooth_cell,
+from hd_cad.sections.flexspline import outer_loop
+from hd_cad.check.engine2d import (cell_signed_distance, check_2d, tooth_cell,
                                    wave_angles_rad)
-from hd_cad.kinematics import poses, to_frame2
-from hd_cad.profile import tooth_geometry
-from hd_cad.rigid_section import rigid_gear_section
-from hd_cad.wave import make_wave_generator
+from hd_cad.model.kinematics import poses, to_frame2
+from hd_cad.model.profile import tooth_geometry
+from hd_cad.sections.rigid import rigid_gear_section
+from hd_cad.model.wave import make_wave_generator
 
 #: Agreement with the brute force: its chords (200 per primitive: ~2 nm on the flexspline
 #: arcs) and its point samples of the rigid curve (600 per primitive: ~10 nm where the
@@ -92,7 +92,7 @@ def test_check_repeats_every_rigid_pitch(paper):
     d, rs = paper
     pitch = 2 * math.pi / d.gear.z_rigid
     a = check_2d(replace(d, check=replace(d.check, sections=1)), rs, n_angles=1)
-    from hd_cad import interference2d as i2d
+    from hd_cad.check import engine2d as i2d
     wave = make_wave_generator(d.gear, d.wave_generator)
     cell = tooth_cell(d)
     rsm = i2d.rigid_samples(rs, d.gear.z_rigid)
@@ -125,7 +125,7 @@ def test_cell_signed_distance_against_shapely(paper):
     want = shapely.distance(line, shapely.points(x[ok], y[ok]))
     inside = shapely.contains_xy(ring, x[ok], y[ok])
     want = np.where(inside, -want, want)
-    from hd_cad.geometry2d import Arc
+    from hd_cad.sections.primitives import Arc
     sagitta = max(p.radius * (p.sweep / (PER_PRIMITIVE - 1)) ** 2 / 8 for p in own
                   if isinstance(p, Arc))                   # the reference's chord error
     assert np.max(np.abs(sd[ok] - want)) < 1.01 * sagitta
@@ -244,7 +244,7 @@ def test_wave_angles_cover_half_a_turn():
 def test_worst_pose_marks_the_closest_rigid_point(paper, paper_check):
     """The point the worst-pose plot marks is as far from the deformed tooth (brute force)
     as the check says."""
-    from hd_cad.check_plots import _closest_rigid_point
+    from hd_cad.check.plots import _closest_rigid_point
     d, rs = paper
     r = paper_check
     a, si, j = np.unravel_index(np.argmin(r.clearance_mm), r.clearance_mm.shape)

@@ -1,5 +1,5 @@
 """The 3D mesh engine: tessellation, the deformed mesh's volume, the paper design's
-clearance and the agreement with the 2D engine (hd_cad.interference3d, hd_cad.cad.mesh).
+clearance and the agreement with the 2D engine (hd_cad.check.engine3d, hd_cad.cad.mesh).
 
 Meshes at the design's mesh tolerance (0.01 mm). The measured figures quoted in the
 comments are from this machine and this code; the bounds are stated with their reasons.
@@ -25,10 +25,10 @@ from hd_cad.cad.mesh import (
     tessellate,
 )
 from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid
-from hd_cad.config import load_default_design
-from hd_cad.deformation import deform_xyz
-from hd_cad.interference2d import check_2d, wave_angles_rad
-from hd_cad.interference3d import (
+from hd_cad.io.design_file import load_default_design
+from hd_cad.check.deformation import deform_xyz
+from hd_cad.check.engine2d import check_2d, wave_angles_rad
+from hd_cad.check.engine3d import (
     Mesh,
     MeshInputError,
     check_3d,
@@ -39,7 +39,7 @@ from hd_cad.interference3d import (
     split_at_z_levels,
     split_by_plane,
 )
-from hd_cad.rigid_section import rigid_gear_section
+from hd_cad.sections.rigid import rigid_gear_section
 
 TOL = 0.01          # mm, the design's mesh tolerance
 
@@ -161,7 +161,7 @@ def test_a_non_manifold_mesh_is_named_with_its_fault(paper):
 
 def test_a_deformation_to_non_finite_vertices_is_refused_not_read_as_no_overlap(
         paper, monkeypatch):
-    import hd_cad.interference3d as i3
+    import hd_cad.check.engine3d as i3
 
     def broken(design, theta, xyz):
         out = deform_vertices(design, theta, xyz)

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from hd_cad.design import GearData, WaveGeneratorSpec
-from hd_cad.kinematics import (flank_matrix, meshing, meshing_d_phi, pose_matrix, pose_matrix_d,
+from hd_cad.model.kinematics import (flank_matrix, meshing, meshing_d_phi, pose_matrix, pose_matrix_d,
                                poses, to_frame1, to_frame2)
-from hd_cad.profile import SEGMENTS, sample_segment, tooth_geometry
-from hd_cad.wave import make_wave_generator
+from hd_cad.model.profile import SEGMENTS, sample_segment, tooth_geometry
+from hd_cad.model.wave import make_wave_generator
 
 from helpers import PAPER_TOOTH, flank_at_s, segment_bounds
 

@@ -13,7 +13,7 @@ import pytest
 import shapely
 
 from hd_cad.errors import ConjugateError, HdCadError
-from hd_cad.metrics import common_domain, dual_conjugate_metrics, paper_T, polyline_distance
+from hd_cad.model.metrics import common_domain, dual_conjugate_metrics, paper_T, polyline_distance
 
 # Branch grids chosen so that the domain ends are exact binary values: x = k / 50.
 X_A = np.arange(0, 101) / 50.0            # [0, 2]

@@ -1,4 +1,4 @@
-"""The fast population objective (hd_cad.objective) against the accurate solver
+"""The fast population objective (hd_cad.model.objective) against the accurate solver
 (hd_cad.api.metrics: full root scan, branch numbering, Polynomial.fit) and against itself
 (population vs row by row, pickling), plus its penalties and statuses.
 """
@@ -15,9 +15,9 @@ import pytest
 from hd_cad import api
 from hd_cad.design import Design, ToothVariables
 from hd_cad.errors import ConjugateError, NotAToothError
-from hd_cad.objective import (BELOW_MIN_OVERLAP, NO_COMMON_DOMAIN, NOT_A_TOOTH, OK, PENALTY_MM,
+from hd_cad.model.objective import (BELOW_MIN_OVERLAP, NO_COMMON_DOMAIN, NOT_A_TOOTH, OK, PENALTY_MM,
                               FastObjective)
-from hd_cad.profile import tooth_geometry
+from hd_cad.model.profile import tooth_geometry
 
 DESIGN = Design()
 X_PAPER = np.array(DESIGN.tooth.as_vector())

@@ -1,4 +1,4 @@
-"""The optimisers (hd_cad.optimize) on a small budget: population 20, 5 generations.
+"""The optimisers (hd_cad.optimize.optimizers) on a small budget: population 20, 5 generations.
 
 The paper's GA (population 100, 100 generations) is not run here: too slow for the suite.
 Results are compared with the fast objective evaluated independently at the result's x,
@@ -15,8 +15,8 @@ import pytest
 
 from hd_cad.design import VARIABLES, Bounds, Design
 from hd_cad.errors import HdCadError
-from hd_cad.objective import OK, PENALTY_MM, FastObjective
-from hd_cad.optimize import METHODS, optimize
+from hd_cad.model.objective import OK, PENALTY_MM, FastObjective
+from hd_cad.optimize.optimizers import METHODS, optimize
 
 BASE = Design()
 SMALL = replace(BASE, optimizer=replace(BASE.optimizer, population=20, generations=5))

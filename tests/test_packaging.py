@@ -41,7 +41,7 @@ def test_installed_wheel_loads_default_design(wheel, tmp_path):
     """Unpack the wheel alone on sys.path (no source tree) and load the built-in design."""
     target = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(target)
-    code = ("import hd_cad.config as c, hd_cad.design as d; "
+    code = ("import hd_cad.io.design_file as c, hd_cad.design as d; "
             "assert c.load_default_design() == d.Design(); print(c.default_design_path())")
     res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
                          text=True, env={"PYTHONPATH": str(target), "PATH": "/usr/bin:/bin"},

@@ -13,9 +13,9 @@ from dataclasses import replace
 
 import pytest
 
-from hd_cad import provenance
+from hd_cad.io import provenance
 from hd_cad.cli.main import main
-from hd_cad.config import design_to_toml
+from hd_cad.io.design_file import design_to_toml
 from hd_cad.design import Design
 
 pytest.importorskip("build123d")
@@ -47,8 +47,8 @@ def no_2d(monkeypatch):
     """Fail the test if the 2D check (or the rigid section it needs) is started."""
     def started(*_a, **_k):
         raise AssertionError("the 2D work started before --parts was refused")
-    monkeypatch.setattr("hd_cad.interference2d.check_2d", started)
-    monkeypatch.setattr("hd_cad.rigid_section.rigid_gear_section", started)
+    monkeypatch.setattr("hd_cad.check.engine2d.check_2d", started)
+    monkeypatch.setattr("hd_cad.sections.rigid.rigid_gear_section", started)
 
 
 def _copy(parts, dest, names=("flexspline.step", "rigid_gear.step", "parts.json")):

@@ -1,4 +1,4 @@
-"""The figures of hd_cad.plots, built from real inputs (paper design, tiny optimisations)."""
+"""The figures of hd_cad.report.plots, built from real inputs (paper design, tiny optimisations)."""
 
 from __future__ import annotations
 
@@ -15,12 +15,14 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from hd_cad import api, plots
-from hd_cad.config import load_design
+from hd_cad import api
+
+from hd_cad.report import plots
+from hd_cad.io.design_file import load_design
 from hd_cad.design import Design, ToothVariables
-from hd_cad.optimize import optimize
-from hd_cad.profile import SEGMENTS
-from hd_cad.sensitivity import PAPER_TOLERANCES, sensitivity
+from hd_cad.optimize.optimizers import optimize
+from hd_cad.model.profile import SEGMENTS
+from hd_cad.optimize.sensitivity import PAPER_TOLERANCES, sensitivity
 
 #: The paper's tolerance table as centre and offsets: "10.44 deg ± 0.01 deg", ..., "K 1.18 - 1.20"
 #: (its optimum, the centre of each range, is its first table's).
@@ -401,14 +403,14 @@ def test_plots_leave_pyplot_alone():
 
 
 # -------------------------------------------------------------------------------------------
-# interference check (hd_cad.check_plots)
+# interference check (hd_cad.check.plots)
 # -------------------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
 def check_case(design):
     """The paper design's 2D check at 6 angles and 2 sections, and its worst case."""
-    from hd_cad.interference2d import check_2d, tooth_cell
-    from hd_cad.rigid_section import rigid_gear_section
+    from hd_cad.check.engine2d import check_2d, tooth_cell
+    from hd_cad.sections.rigid import rigid_gear_section
 
     rs = rigid_gear_section(design)
     cell = tooth_cell(design)
@@ -420,7 +422,7 @@ def check_case(design):
 
 
 def worst_pose_figure(design, check_case) -> Figure:
-    from hd_cad.check_plots import plot_worst_pose
+    from hd_cad.check.plots import plot_worst_pose
 
     rs, cell, _, worst = check_case
     return plot_worst_pose(design, rs, cell, **worst)
@@ -428,7 +430,7 @@ def worst_pose_figure(design, check_case) -> Figure:
 
 def test_check_angles_contact_ticks_are_whole_teeth(design, check_case):
     """Issue 9: the teeth-in-contact axis had ticks like 38.5 teeth."""
-    from hd_cad.check_plots import plot_check_angles
+    from hd_cad.check.plots import plot_check_angles
 
     d2 = check_case[2]
     fig = plot_check_angles(d2, design.check)
@@ -447,7 +449,7 @@ def test_check_angles_contact_ticks_are_whole_teeth(design, check_case):
 def test_no_plot_writes_um_for_microns(design, points, metrics, ga_result, nsga2_result, sens,
                                        check_case):
     """Issue 9: the check plots wrote "um" where the others write "µm"."""
-    from hd_cad import check_plots
+    from hd_cad.check import plots as check_plots
 
     d2 = check_case[2]
     figs = {"profile": plots.plot_profile(api.profile(design), design),

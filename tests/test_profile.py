@@ -15,7 +15,7 @@ from scipy.integrate import quad
 
 from hd_cad.design import ToothVariables
 from hd_cad.errors import NotAToothError
-from hd_cad.profile import (SEGMENTS, derive, feasible_mask, flank_x_at_y, outline,
+from hd_cad.model.profile import (SEGMENTS, derive, feasible_mask, flank_x_at_y, outline,
                             sample_segment, tooth_depth_mm, tooth_geometry, violations)
 
 from helpers import ALL_TEETH, PAPER_GEAR, PAPER_TOOTH, flank_at_s, segment_bounds, tooth_id
@@ -450,7 +450,7 @@ def test_root_point_past_the_slot_centre_on_the_ring_is_not_a_tooth():
     random build sweep: the ring outline then intersects itself)."""
     from hd_cad.design import Design, ToothVariables
     from hd_cad.errors import NotAToothError
-    from hd_cad.profile import tooth_geometry
+    from hd_cad.model.profile import tooth_geometry
 
     d = Design()
     tooth = ToothVariables(0.7924962633433779, 0.7193932258498521, 11.458039115511252,
@@ -458,7 +458,7 @@ def test_root_point_past_the_slot_centre_on_the_ring_is_not_a_tooth():
     with pytest.raises(NotAToothError, match="on the ring"):
         tooth_geometry(d.gear, tooth)
     # the flat-frame condition alone would have let it through
-    from hd_cad.profile import derive
+    from hd_cad.model.profile import derive
     flat = derive(d.gear, tooth.rho_a_mm, tooth.rho_f_mm, tooth.gamma_rad, tooth.h_l1_mm,
                   tooth.h_l2_mm, tooth.K)
     assert flat.x_D < flat.half_pitch

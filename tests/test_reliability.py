@@ -18,7 +18,7 @@ import pytest
 from hd_cad import resources
 from hd_cad.cli import main as cli_main
 from hd_cad.cli.main import main
-from hd_cad.config import default_design_path, design_to_toml, load_design
+from hd_cad.io.design_file import default_design_path, design_to_toml, load_design
 from hd_cad.design import Design, FlexsplineSpec, GearData
 from hd_cad.errors import (EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_RESOURCES, EXIT_SIGTERM,
                            DesignFileError, HdCadError)
@@ -41,7 +41,7 @@ def _edited(tmp_path, **table_changes) -> Path:
     data = tomllib.loads(_paper_text())
     for table, changes in table_changes.items():
         data.setdefault(table, {}).update(changes)
-    from hd_cad.config import design_from_mapping
+    from hd_cad.io.design_file import design_from_mapping
     try:
         text = design_to_toml(design_from_mapping(data))
     except DesignFileError:              # invalid on purpose: write the raw mapping
@@ -172,13 +172,13 @@ def test_cli_sizes_have_limits(tmp_path, argv, option, capsys):
 
 
 def test_workers_are_limited_in_the_library_too():
-    from hd_cad.evaluation import Evaluator
+    from hd_cad.optimize.evaluation import Evaluator
     with pytest.raises(HdCadError, match="workers = 1000"):
         Evaluator(objective=None, workers=1000)
 
 
 def test_a_check_that_would_not_fit_in_memory_is_refused_before_it_starts(monkeypatch):
-    from hd_cad.interference2d import check_2d
+    from hd_cad.check.engine2d import check_2d
     monkeypatch.setattr(resources, "available_memory_bytes", lambda: 100 * 2**20)
     need = resources.check_2d_bytes(3600, 3, 200)
     assert need > 0.8 * 100 * 2**20
@@ -193,8 +193,8 @@ def test_a_check_that_would_not_fit_in_memory_is_refused_before_it_starts(monkey
 def test_the_memory_estimate_bounds_the_measured_peak():
     """The estimate against a measured run (tracemalloc counts numpy's buffers)."""
     import tracemalloc
-    from hd_cad.interference2d import check_2d
-    from hd_cad.rigid_section import rigid_gear_section
+    from hd_cad.check.engine2d import check_2d
+    from hd_cad.sections.rigid import rigid_gear_section
     d = Design()
     d = replace(d, check=replace(d.check, angles=1000, angles_3d=0, sections=1))
     rs = rigid_gear_section(d)
@@ -219,8 +219,8 @@ def test_tooth_difference_other_than_two_fails_at_load(tmp_path, z2):
 def test_sector_count_follows_the_tooth_count():
     """z1 = 201 (prime to 20) builds: sectors of whole teeth, 10 or 11 each, whose exact
     areas add up to the ring's."""
-    from hd_cad.flexspline_section import ring_section, sector_sections
-    from hd_cad.profile import tooth_geometry
+    from hd_cad.sections.flexspline import ring_section, sector_sections
+    from hd_cad.model.profile import tooth_geometry
     gear = GearData(z_flexspline=201, z_rigid=203)
     spec = FlexsplineSpec()
     n = spec.sector_count(gear.z_flexspline)

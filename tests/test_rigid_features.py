@@ -18,11 +18,11 @@ import pytest
 import shapely
 from shapely.geometry import Point, Polygon
 
-from hd_cad.config import default_design_path, load_default_design
-from hd_cad.conjugate import solve
+from hd_cad.io.design_file import default_design_path, load_default_design
+from hd_cad.model.conjugate import solve
 from hd_cad.errors import HdCadError
-from hd_cad.geometry2d import Circle, Loop
-from hd_cad.rigid_section import (
+from hd_cad.sections.primitives import Circle, Loop
+from hd_cad.sections.rigid import (
     MIN_WALL_MM,
     RigidGearSpec,
     chamfer_volume_mm3,

@@ -1,8 +1,8 @@
 """The rigid gear's section against independent computations.
 
-Independent means: the real conjugate points come straight from hd_cad.conjugate.solve (not
+Independent means: the real conjugate points come straight from hd_cad.model.conjugate.solve (not
 from the section builder), the flexspline tooth's swept region is a brute-force shapely
-union of hd_cad.profile.outline placed with to_frame2 at 4001 angles, the tip path is the
+union of hd_cad.model.profile.outline placed with to_frame2 at 4001 angles, the tip path is the
 tooth corner placed with to_frame2, and the primitives are sampled from their stored data
 (distances by dense sampling and golden-section refinement, as in test_biarc).
 """
@@ -17,15 +17,15 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
-from hd_cad.conjugate import solve
+from hd_cad.model.conjugate import solve
 from hd_cad.design import Design
 from hd_cad.errors import HdCadError
-from hd_cad.geometry2d import Arc, Line
-from hd_cad.kinematics import poses, to_frame2
-from hd_cad.profile import outline, tooth_geometry
-from hd_cad.rigid_section import (CONJUGATE, TIP_PATH, RigidGearSpec, flank_tangent_defects,
+from hd_cad.sections.primitives import Arc, Line
+from hd_cad.model.kinematics import poses, to_frame2
+from hd_cad.model.profile import outline, tooth_geometry
+from hd_cad.sections.rigid import (CONJUGATE, TIP_PATH, RigidGearSpec, flank_tangent_defects,
                                   rigid_gear_section, sector_sections)
-from hd_cad.wave import make_wave_generator
+from hd_cad.model.wave import make_wave_generator
 
 from test_biarc import distances, param_fn
 

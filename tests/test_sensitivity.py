@@ -1,4 +1,4 @@
-"""Single-parameter sweeps and the tolerance table (hd_cad.sensitivity), checked by
+"""Single-parameter sweeps and the tolerance table (hd_cad.optimize.sensitivity), checked by
 evaluating the fast objective independently at the sweep points and the range edges.
 
 The paper's point has T ~ 0.047 mm in this model, above the paper's 0.01 mm threshold, so its
@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from hd_cad.design import VARIABLES, Design, ToothVariables
-from hd_cad.objective import OK, FastObjective
-from hd_cad.sensitivity import PAPER_TOLERANCES, sensitivity
+from hd_cad.model.objective import OK, FastObjective
+from hd_cad.optimize.sensitivity import PAPER_TOLERANCES, sensitivity
 
 #: The GA optimum of the paper's case (seed 1, the paper's settings), rounded; T ~ 0.0051 mm.
 #: (A short-GA design used before had its root point D past pi / z1 on the ring: not a tooth.)
@@ -82,7 +82,7 @@ def test_sweep_T_is_the_objective_at_each_point(objective, low):
 
 def test_edge_at_a_threshold_crossing_and_at_a_validity_limit():
     """_edge finds T = threshold where T exists beyond, else the last valid value."""
-    from hd_cad.sensitivity import _edge
+    from hd_cad.optimize.sensitivity import _edge
 
     def crossing(v):
         return 0.002 + v**2                    # T = 0.01 at v = sqrt(0.008)

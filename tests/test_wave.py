@@ -14,7 +14,7 @@ from scipy.integrate import quad
 
 from hd_cad.design import GearData, WaveGeneratorSpec
 from hd_cad.errors import DesignFileError
-from hd_cad.wave import CosineWave, EllipticalWave, make_wave_generator
+from hd_cad.model.wave import CosineWave, EllipticalWave, make_wave_generator
 
 from helpers import wrap_angle
 

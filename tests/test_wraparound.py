@@ -20,12 +20,12 @@ import numpy as np
 import pytest
 
 from check_brute import deformed_flexspline, rigid_boundary, tooth_clearance
-from hd_cad import interference2d as i2d
-from hd_cad.config import load_default_design
-from hd_cad.deformation import deform_xy, section_wave, tooth_phi_rad
-from hd_cad.kinematics import poses
-from hd_cad.rigid_section import rigid_gear_section
-from hd_cad.wave import CosineWave, EllipticalWave
+from hd_cad.check import engine2d as i2d
+from hd_cad.io.design_file import load_default_design
+from hd_cad.check.deformation import deform_xy, section_wave, tooth_phi_rad
+from hd_cad.model.kinematics import poses
+from hd_cad.sections.rigid import rigid_gear_section
+from hd_cad.model.wave import CosineWave, EllipticalWave
 
 #: A 1e-9 rad step of theta moves a point by < 1e-7 mm; the sampled minimum may move
 #: between refinement windows by a few nm.

@@ -4,7 +4,7 @@
 #
 #   examples/ci/check.sh [DESIGN.toml] [OUT_DIR]
 #
-# DESIGN defaults to the packaged paper design (hd_cad/templates/designs/paper_case.toml),
+# DESIGN defaults to the packaged paper design (templates/designs/paper_case.toml),
 # OUT_DIR to hd_cad_check. Environment:
 #   HD_CAD_SOURCE        what pip installs (default: this repository; or a git URL, a wheel)
 #   HD_CAD_SKIP_INSTALL  set to 1 when hd-cad is already installed

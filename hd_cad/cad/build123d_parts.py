@@ -29,8 +29,8 @@ from typing import Any, ClassVar
 
 from build123d import Align, BasePartObject, BuildPart, Mode, RotationLike, Solid
 
-from ..design import Design
-from .parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
+from hd_cad.design import Design
+from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
 
 SolidBuilder = Callable[..., Solid]
 
@@ -79,7 +79,7 @@ class Flexspline(DrivePart):
 
 class WaveGeneratorCam(DrivePart):
     """The wave generator's cam (plug) of ``design``, outline from
-    :func:`hd_cad.cam_section.cam_outline`, major axis along +Y, axis +Z from z = 0;
+    :func:`hd_cad.sections.cam.cam_outline`, major axis along +Y, axis +Z from z = 0;
     ``width_mm=...`` overrides the face width. See :class:`DrivePart` for the arguments."""
 
     build_solid = staticmethod(wave_generator_cam_solid)

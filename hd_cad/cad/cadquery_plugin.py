@@ -25,9 +25,9 @@ from typing import Any
 
 import cadquery as cq
 
-from ..design import Design
-from .export import topods
-from .parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
+from hd_cad.design import Design
+from hd_cad.cad.export import topods
+from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
 
 #: ``Workplane`` method name -> solid builder ``f(design, **options)``; :func:`register`
 #: adds one method per entry.

@@ -1,11 +1,11 @@
 """The cup flexspline as one OpenCascade solid: the toothed ring glued onto the cup body.
 
-Construction (see :mod:`hd_cad.cup_geometry` for the dimensions):
+Construction (see :mod:`hd_cad.sections.cup` for the dimensions):
 
 1. the toothed ring exactly as the ring kind (:func:`hd_cad.cad.parts.ring_solid`: the
    sectors swept together, every flank exact), from z = 0 to z = b;
 2. the cup body (tube, diaphragm, hub with its bore): the (r, z) polygon of
-   :func:`hd_cad.cup_geometry.cup_profile` as a planar face in the XZ plane, revolved a full
+   :func:`hd_cad.sections.cup.cup_profile` as a planar face in the XZ plane, revolved a full
    turn about Z (``BRepPrimAPI_MakeRevol``), minus the bolt-hole cylinders in one boolean
    cut (all holes as tools of one ``BRepAlgoAPI_Cut``);
 3. one glue fuse of the two (:func:`hd_cad.cad.kernel.glue`: they touch only on the annulus
@@ -26,9 +26,9 @@ from OCP.gp import gp_Ax1, gp_Ax2, gp_Dir, gp_Pnt
 from OCP.TopoDS import TopoDS, TopoDS_Shape, TopoDS_Solid
 from OCP.TopTools import TopTools_ListOfShape
 
-from ..cup_geometry import CupDimensions, cup_dimensions, cup_profile
-from ..design import Design
-from .kernel import CadError, _done, glue, kernel_errors, solids
+from hd_cad.sections.cup import CupDimensions, cup_dimensions, cup_profile
+from hd_cad.design import Design
+from hd_cad.cad.kernel import CadError, _done, glue, kernel_errors, solids
 
 _Z = gp_Dir(0.0, 0.0, 1.0)
 

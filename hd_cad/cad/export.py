@@ -25,8 +25,8 @@ from OCP.STEPControl import STEPControl_Reader
 from OCP.StlAPI import StlAPI_Writer
 from OCP.TopoDS import TopoDS_Shape
 
-from ..errors import OutputError
-from .kernel import CadError, kernel_errors, solids
+from hd_cad.errors import OutputError
+from hd_cad.cad.kernel import CadError, kernel_errors, solids
 
 #: Default chord tolerance of the STL meshes (mm).
 STL_TOLERANCE_MM = 0.01
@@ -138,7 +138,7 @@ def export_step(shape: Any, path: str | os.PathLike[str], name: str, *,
             (2.6 MB), written 1.6 x and read 1.2 x faster.
         description: lines for the header's FILE_DESCRIPTION instead of OpenCascade's
             ``'Open CASCADE Model'`` (``hd-cad build`` writes what the part was built
-            from: the design's SHA-256, see :mod:`hd_cad.provenance`).
+            from: the design's SHA-256, see :mod:`hd_cad.io.provenance`).
 
     Raises:
         OutputError: the file cannot be written. CadError: the kernel failed.

@@ -5,13 +5,13 @@ builders (no CadQuery fluent chain: a chain of 1600 arcs overflows Python's recu
 limit). Neighbouring edges of a loop share one vertex, so a wire is connected by
 construction and a gap in the loop is reported before the kernel sees it.
 
-* :class:`~hd_cad.geometry2d.Line` -> line edge;
-* :class:`~hd_cad.geometry2d.Arc` -> edge on a ``Geom_Circle`` about +Z (the exact centre,
+* :class:`~hd_cad.sections.primitives.Line` -> line edge;
+* :class:`~hd_cad.sections.primitives.Arc` -> edge on a ``Geom_Circle`` about +Z (the exact centre,
   radius and angles; a clockwise arc is the reversed edge of the counter-clockwise one);
-* :class:`~hd_cad.geometry2d.BSpline` -> edge on a ``Geom_BSplineCurve`` with the same
+* :class:`~hd_cad.sections.primitives.BSpline` -> edge on a ``Geom_BSplineCurve`` with the same
   poles, knots (unique values + multiplicities) and degree;
-* :class:`~hd_cad.geometry2d.Loop` -> wire, :class:`~hd_cad.geometry2d.Circle` -> circle wire,
-  :class:`~hd_cad.geometry2d.Section` -> planar face in z = 0 (outer wire counter-clockwise,
+* :class:`~hd_cad.sections.primitives.Loop` -> wire, :class:`~hd_cad.sections.primitives.Circle` -> circle wire,
+  :class:`~hd_cad.sections.primitives.Section` -> planar face in z = 0 (outer wire counter-clockwise,
   holes clockwise), face -> prism along +Z;
 * sectors of a ring -> one solid: :func:`faces` shares the sectors' common (cut) edges and
   :func:`glued_prism` sweeps them together (no boolean: 0.1 s for the 1680-face
@@ -78,8 +78,8 @@ from OCP.TopTools import (
 )
 from scipy.spatial import cKDTree
 
-from ..errors import HdCadError
-from ..geometry2d import Arc, BSpline, Circle, Line, Loop, Primitive, Section
+from hd_cad.errors import HdCadError
+from hd_cad.sections.primitives import Arc, BSpline, Circle, Line, Loop, Primitive, Section
 
 #: Largest end-to-start distance (mm) accepted between consecutive primitives of a loop:
 #: OpenCascade's confusion tolerance (Precision::Confusion).

@@ -32,9 +32,9 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS
 
-from ..interference3d import max_edge_angle_deg
-from .export import STL_ANGULAR_TOLERANCE_RAD, import_step, topods
-from .kernel import CadError, kernel_errors
+from hd_cad.check.engine3d import max_edge_angle_deg
+from hd_cad.cad.export import STL_ANGULAR_TOLERANCE_RAD, import_step, topods
+from hd_cad.cad.kernel import CadError, kernel_errors
 
 #: Nodes of neighbouring faces closer than this (mm) are one vertex. BRepMesh puts the same
 #: edge nodes on both faces, so they coincide to rounding; distinct nodes of a mesh at
@@ -180,11 +180,11 @@ def chord_volume_bound_mm3(area_mm2: float, tolerance_mm: float) -> float:
 def part_meshes(design, section=None, tolerance_mm: float | None = None,
                 angular_tolerance_rad: float = STL_ANGULAR_TOLERANCE_RAD):
     """The flexspline and rigid gear of ``design`` built and meshed for the 3D check:
-    (flexspline :class:`~hd_cad.interference3d.Mesh`, rigid gear ``Mesh``), at
+    (flexspline :class:`~hd_cad.check.engine3d.Mesh`, rigid gear ``Mesh``), at
     ``tolerance_mm`` (default ``design.check.mesh_tolerance_mm``). ``section``: a
-    :class:`~hd_cad.rigid_section.RigidSection` already computed for the design."""
-    from ..interference3d import Mesh
-    from .parts import flexspline_solid, rigid_gear_solid
+    :class:`~hd_cad.sections.rigid.RigidSection` already computed for the design."""
+    from hd_cad.check.engine3d import Mesh
+    from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid
 
     tol = design.check.mesh_tolerance_mm if tolerance_mm is None else tolerance_mm
     flex = Mesh(*tessellate(flexspline_solid(design), tol, angular_tolerance_rad,

@@ -7,7 +7,7 @@ prism of the face width; each part is that builder applied to its section:
     solid = wave_generator_cam_solid(design)         # the cam (plug), B-spline outline
     solid = ring_solid(section, 15.0, name="part")   # any geometry2d Section(s)
 
-Sectors (see :func:`hd_cad.flexspline_section.sector_sections`) are glued without merging
+Sectors (see :func:`hd_cad.sections.flexspline.sector_sections`) are glued without merging
 their coplanar end faces back into one face bounded by one huge wire: STEP readers import
 such a solid several times faster. Lengths in mm.
 """
@@ -18,12 +18,12 @@ from collections.abc import Sequence
 
 from build123d import Solid
 
-from ..cam_section import cam_outline
-from ..design import Design
-from ..flexspline_section import ring_section, sector_sections
-from ..geometry2d import Section
-from ..profile import tooth_geometry
-from . import kernel
+from hd_cad.sections.cam import cam_outline
+from hd_cad.design import Design
+from hd_cad.sections.flexspline import ring_section, sector_sections
+from hd_cad.sections.primitives import Section
+from hd_cad.model.profile import tooth_geometry
+from hd_cad.cad import kernel
 
 #: Sectors of the flexspline ring in :func:`flexspline_sections` unless told otherwise.
 DEFAULT_SECTORS = 20
@@ -34,7 +34,7 @@ def ring_solid(sections: Section | Sequence[Section], width_mm: float, *,
     """The prism of a section (or the glued prisms of its sectors) from z = 0 to width_mm.
 
     Args:
-        sections: one :class:`~hd_cad.geometry2d.Section`, or sectors that touch along
+        sections: one :class:`~hd_cad.sections.primitives.Section`, or sectors that touch along
             whole edges and together make the part's section.
         width_mm: face width along +Z (mm).
         name: the part's name: the solid's ``label``, the product name in a STEP file,
@@ -95,7 +95,7 @@ def flexspline_solid(design: Design, n_sectors: int | None = None, *,
       ``ring_section(...).area() * face_width_mm``.
     * ``"cup"``: the same ring at the open end of a thin cylindrical wall closed by a
       diaphragm with a hub, a hub bore and bolt holes, all below z = 0
-      (:mod:`hd_cad.cad.cup`, dimensions in :mod:`hd_cad.cup_geometry`); the volume equals
+      (:mod:`hd_cad.cad.cup`, dimensions in :mod:`hd_cad.sections.cup`); the volume equals
       ``ring_section(...).area() * face_width_mm + cup_volume_mm3(design)``.
 
     Every flank is exact (two cylinders and a plane per flank, the top land and root as
@@ -112,8 +112,8 @@ def flexspline_solid(design: Design, n_sectors: int | None = None, *,
         HdCadError: a cup proportion is out of range (the message names the key).
         CadError: the kernel failed or the solid is not valid.
     """
-    from ..design import FLEXSPLINE_KINDS
-    from ..errors import HdCadError
+    from hd_cad.design import FLEXSPLINE_KINDS
+    from hd_cad.errors import HdCadError
 
     if n_sectors is None:
         n_sectors = design.flexspline.sector_count(design.gear.z_flexspline)
@@ -123,8 +123,8 @@ def flexspline_solid(design: Design, n_sectors: int | None = None, *,
                           name="flexspline", check=check)
     if kind != "cup":
         raise HdCadError(f"flexspline.kind = {kind!r}: must be one of {FLEXSPLINE_KINDS}")
-    from ..cup_geometry import cup_dimensions
-    from .cup import cup_solid
+    from hd_cad.sections.cup import cup_dimensions
+    from hd_cad.cad.cup import cup_solid
 
     cup_dimensions(design)                 # bad proportions fail before any kernel work
     ring = ring_solid(flexspline_sections(design, n_sectors), design.gear.face_width_mm,
@@ -140,7 +140,7 @@ def flexspline_solid(design: Design, n_sectors: int | None = None, *,
 def wave_generator_cam_solid(design: Design, *, width_mm: float | None = None,
                              check: bool = True, outline=None) -> Solid:
     """The wave generator's cam (plug): the section of
-    :func:`hd_cad.cam_section.cam_outline` for the design's
+    :func:`hd_cad.sections.cam.cam_outline` for the design's
     ``wave_generator.bearing_radial_thickness_mm``, four B-spline quarters, extruded by
     ``width_mm`` (default: the face width) along +Z from z = 0.
 
@@ -156,11 +156,11 @@ def wave_generator_cam_solid(design: Design, *, width_mm: float | None = None,
 def rigid_gear_solid(design: Design, *, n_sectors: int | None = None,
                      check: bool = True, section=None) -> Solid:
     """The internal rigid gear: its tooth spaces are the region the flexspline tooth sweeps
-    (:func:`hd_cad.rigid_section.rigid_gear_section`, default ``RigidGearSpec``), glued
+    (:func:`hd_cad.sections.rigid.rigid_gear_section`, default ``RigidGearSpec``), glued
     from ``n_sectors`` sectors (default: about one per 10 spaces), face width
     ``design.gear.face_width_mm``, axis +Z from z = 0.
 
-    ``section``: a :class:`~hd_cad.rigid_section.RigidSection` already computed for the
+    ``section``: a :class:`~hd_cad.sections.rigid.RigidSection` already computed for the
     design (saves solving the conjugate again).
 
     The section's mounting holes go through; each sector holds its holes whole. Both outer
@@ -173,11 +173,11 @@ def rigid_gear_solid(design: Design, *, n_sectors: int | None = None,
         HdCadError: no usable conjugate flank, holes or chamfer that do not fit.
         CadError: the kernel failed.
     """
-    from ..geometry2d import Arc
-    from ..rigid_section import rigid_gear_section
-    from ..rigid_section import sector_sections as rigid_sectors
+    from hd_cad.sections.primitives import Arc
+    from hd_cad.sections.rigid import rigid_gear_section
+    from hd_cad.sections.rigid import sector_sections as rigid_sectors
 
-    from ..design import TEETH_PER_SECTOR
+    from hd_cad.design import TEETH_PER_SECTOR
 
     rs = section if section is not None else rigid_gear_section(design)
     if n_sectors is None:

@@ -6,7 +6,7 @@ import argparse
 import os
 import time
 
-from .argtypes import number_above
+from hd_cad.cli.argtypes import number_above
 
 PARTS: tuple[str, ...] = ("flexspline", "rigid_gear", "wave_generator")
 FORMATS: tuple[str, ...] = ("step", "stl", "dxf")
@@ -46,11 +46,11 @@ def default_args() -> argparse.Namespace:
 def build_parts(design, parts: tuple[str, ...], log=print, points=None) -> dict:
     """The requested parts: {name: (transverse section, solid, info)}; ``points``: the
     design's conjugate points if already solved (the rigid gear needs them)."""
-    from ..cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
-    from ..cam_section import cam_outline
-    from ..flexspline_section import ring_section
-    from ..profile import tooth_geometry
-    from ..rigid_section import rigid_gear_section
+    from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
+    from hd_cad.sections.cam import cam_outline
+    from hd_cad.sections.flexspline import ring_section
+    from hd_cad.model.profile import tooth_geometry
+    from hd_cad.sections.rigid import rigid_gear_section
 
     out = {}
     for name in parts:
@@ -88,25 +88,25 @@ def expected_volume_mm3(design, name: str, solid_section_area: float) -> float:
     exact area times the face width (a cup or chamfers add their own analytic terms).
 
     The cup flexspline adds its body (tube, diaphragm and hub, less the hub bore and the
-    bolt holes): :func:`hd_cad.cup_geometry.cup_volume_mm3`. The rigid gear loses its
-    outer chamfers: :func:`hd_cad.rigid_section.chamfer_volume_mm3`."""
+    bolt holes): :func:`hd_cad.sections.cup.cup_volume_mm3`. The rigid gear loses its
+    outer chamfers: :func:`hd_cad.sections.rigid.chamfer_volume_mm3`."""
     volume = solid_section_area * design.gear.face_width_mm
     if name == "flexspline" and design.flexspline.kind == "cup":
-        from ..cup_geometry import cup_volume_mm3
+        from hd_cad.sections.cup import cup_volume_mm3
         volume += cup_volume_mm3(design)
     if name == "rigid_gear":    # the two 45-degree outer chamfers, exact by Pappus
-        from ..rigid_section import chamfer_volume_mm3
+        from hd_cad.sections.rigid import chamfer_volume_mm3
         volume -= chamfer_volume_mm3(design)
     return volume
 
 
 def run(args, stage, design, log=print) -> dict:
     """Build and write everything into the staging folder; returns the build summary."""
-    from .. import __version__
-    from ..cad import kernel
-    from ..cad.export import export_assembly_step, export_step, export_stl
-    from ..dxf import section_to_dxf
-    from ..provenance import SIDECAR, design_fingerprint, parts_record
+    from hd_cad import __version__
+    from hd_cad.cad import kernel
+    from hd_cad.cad.export import export_assembly_step, export_step, export_stl
+    from hd_cad.io.dxf import section_to_dxf
+    from hd_cad.io.provenance import SIDECAR, design_fingerprint, parts_record
 
     macro = "step" in args.formats and set(args.parts) == set(PARTS)
     points = _conjugate_points(design) if macro else None
@@ -140,7 +140,7 @@ def run(args, stage, design, log=print) -> dict:
     if "dxf" in args.formats:   # the whole outlines, without the sector cuts
         layers = {n: b[0] for n, b in built.items()}
         summary["dxf_entities"] = section_to_dxf(layers, out("profiles.dxf"))
-    # what the files were built from, read by hd-cad check --parts (hd_cad.provenance)
+    # what the files were built from, read by hd-cad check --parts (hd_cad.io.provenance)
     stage.write_json(SIDECAR, parts_record(design, written))
     if macro:                   # the FreeCAD macro needs all three STEP files beside it
         summary["freecad_macro"] = _write_freecad_macro(args, stage, design, points, log)
@@ -148,16 +148,16 @@ def run(args, stage, design, log=print) -> dict:
 
 
 def _conjugate_points(design):
-    from ..conjugate import solve
+    from hd_cad.model.conjugate import solve
     return solve(design)
 
 
 def _write_freecad_macro(args, stage, design, points, log) -> str | None:
     """Write the FreeCAD macro beside the STEP files; None (and a log line) if the design's
     metrics cannot be computed."""
-    from .. import api
-    from ..errors import HdCadError
-    from .freecad_cmd import write_macro
+    from hd_cad import api
+    from hd_cad.errors import HdCadError
+    from hd_cad.cli.freecad_cmd import write_macro
     try:
         metrics = api.metrics(design, points)
     except HdCadError as err:

@@ -12,9 +12,9 @@ import sys
 import time
 from dataclasses import replace
 
-from ..errors import EXIT_INTERFERENCE, OptionError
-from ..design import MAX_CHECK_ANGLES, MAX_CHECK_ANGLES_3D, MAX_CHECK_SECTIONS
-from .argtypes import int_at_least
+from hd_cad.errors import EXIT_INTERFERENCE, OptionError
+from hd_cad.design import MAX_CHECK_ANGLES, MAX_CHECK_ANGLES_3D, MAX_CHECK_SECTIONS
+from hd_cad.cli.argtypes import int_at_least
 
 #: The STEP files ``--parts DIR`` reads (``hd-cad build`` writes them).
 PART_FILES = {"flexspline": "flexspline.step", "rigid_gear": "rigid_gear.step"}
@@ -53,10 +53,10 @@ def settings_from_args(design, args):
 
 
 def verify_parts(design, parts_dir, *, foreign_parts: bool = False, log=print):
-    """The ``--parts`` folder checked before any work (:func:`hd_cad.provenance.verify_parts`):
-    a :class:`~hd_cad.provenance.PartsCheck`, or HdCadError naming what is wrong. With
+    """The ``--parts`` folder checked before any work (:func:`hd_cad.io.provenance.verify_parts`):
+    a :class:`~hd_cad.io.provenance.PartsCheck`, or HdCadError naming what is wrong. With
     ``foreign_parts`` a mismatch is only a warning (through ``log``)."""
-    from ..provenance import verify_parts as verify
+    from hd_cad.io.provenance import verify_parts as verify
     found = verify(parts_dir, design, PART_FILES, allow_foreign=foreign_parts,
                    label=f"--parts {parts_dir}")
     if found.foreign:
@@ -77,8 +77,8 @@ def _parts_source(found, label: str | None) -> str:
 def _meshes(design, found, rs, log):
     """Flexspline and rigid-gear meshes at the check's mesh tolerance (of the verified
     STEP files ``found``, else built from the design)."""
-    from ..cad.mesh import mesh_from_step, part_meshes
-    from ..interference3d import Mesh
+    from hd_cad.cad.mesh import mesh_from_step, part_meshes
+    from hd_cad.check.engine3d import Mesh
 
     tol = design.check.mesh_tolerance_mm
     if found is None:
@@ -110,11 +110,11 @@ def run_check(design, stage, *, parts_dir=None, parts_label: str | None = None,
     # --parts first of all: a wrong folder is refused before any 2D work (or import)
     found = None if parts_dir is None else verify_parts(
         design, parts_dir, foreign_parts=foreign_parts, log=log)
-    from ..check_plots import plot_check_angles, plot_worst_pose
-    from ..check_report import angles_3d_index, build_report
-    from ..interference2d import check_2d, tooth_cell, wave_angles_rad
-    from ..rigid_section import rigid_gear_section
-    from .writers import _clean
+    from hd_cad.check.plots import plot_check_angles, plot_worst_pose
+    from hd_cad.check.report import angles_3d_index, build_report
+    from hd_cad.check.engine2d import check_2d, tooth_cell, wave_angles_rad
+    from hd_cad.sections.rigid import rigid_gear_section
+    from hd_cad.cli.writers import _clean
 
     s = design.check
     s.check(design.gear)
@@ -128,7 +128,7 @@ def run_check(design, stage, *, parts_dir=None, parts_label: str | None = None,
     t2 = time.perf_counter() - t0
     d3, t3, mesh_info = None, None, {}
     if s.angles_3d > 0:
-        from ..interference3d import check_3d, prepare_flexspline
+        from hd_cad.check.engine3d import check_3d, prepare_flexspline
         t0 = time.perf_counter()
         meshes = _meshes(design, found, rs, log)
         source = "built from the design" if found is None else _parts_source(found,
@@ -181,9 +181,9 @@ def summary_line(report) -> str:
 
 
 def cmd_check(args) -> int:
-    from .. import api
-    from ..config import load_design
-    from .output import staged_output
+    from hd_cad import api
+    from hd_cad.io.design_file import load_design
+    from hd_cad.cli.output import staged_output
 
     design = settings_from_args(load_design(args.design), args)
     foreign = getattr(args, "foreign_parts", False)

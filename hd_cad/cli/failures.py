@@ -17,7 +17,7 @@ import traceback
 from contextlib import contextmanager
 from typing import Callable, Iterator
 
-from ..errors import (EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_RESOURCES, EXIT_SIGINT,
+from hd_cad.errors import (EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_RESOURCES, EXIT_SIGINT,
                       EXIT_SIGTERM, DesignError, HdCadError)
 
 

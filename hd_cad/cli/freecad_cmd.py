@@ -1,6 +1,6 @@
 """``hd-cad freecad-macro``: the FreeCAD macro that imports a built drive, for a design.
 
-The macro (:mod:`hd_cad.freecad_macro`) goes into ``--out``; it reads the three STEP files of
+The macro (:mod:`hd_cad.io.freecad_macro`) goes into ``--out``; it reads the three STEP files of
 ``hd-cad build`` from its own folder, or from ``--step-dir`` (absolute, or relative to the
 macro's folder). ``hd-cad build`` writes the same macro beside its STEP files.
 """
@@ -11,7 +11,7 @@ import argparse
 import os
 import sys
 
-from ..freecad_macro import FCSTD_NAME, MACRO_NAME, PARTS
+from hd_cad.io.freecad_macro import FCSTD_NAME, MACRO_NAME, PARTS
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -29,7 +29,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def write_macro(stage, design, metrics, *, folder: str | None, step_dir: str | None = None,
                 source: str | None = None) -> str:
     """Fill the macro and write it into the staging folder; returns its file name."""
-    from ..freecad_macro import render_macro
+    from hd_cad.io.freecad_macro import render_macro
     text = render_macro(design, metrics, folder=folder, step_dir=step_dir, source=source)
     stage.write_text(MACRO_NAME, text)
     return MACRO_NAME
@@ -37,9 +37,9 @@ def write_macro(stage, design, metrics, *, folder: str | None, step_dir: str | N
 
 def cmd(args) -> int:
     """Write ``import_drive.FCMacro`` into ``--out``; exit code 0 (errors raise HdCadError)."""
-    from .. import api
-    from ..config import load_design
-    from .output import staged_output
+    from hd_cad import api
+    from hd_cad.io.design_file import load_design
+    from hd_cad.cli.output import staged_output
     design = load_design(args.design)
     api.profile(design)
     metrics = api.metrics(design)

@@ -15,13 +15,13 @@ from contextlib import contextmanager
 from dataclasses import replace
 from typing import Sequence
 
-from .. import __version__
-from ..config import MAX_GENERATIONS, MAX_POPULATION
-from ..design import METHODS
-from ..errors import EXIT_INTERFERENCE, EXIT_OK, HdCadError
-from . import build_cmd, check_cmd, freecad_cmd
-from .argtypes import int_at_least, number_above, workers_count
-from .failures import run_guarded
+from hd_cad import __version__
+from hd_cad.io.design_file import MAX_GENERATIONS, MAX_POPULATION
+from hd_cad.design import METHODS
+from hd_cad.errors import EXIT_INTERFERENCE, EXIT_OK, HdCadError
+from hd_cad.cli import build_cmd, check_cmd, freecad_cmd
+from hd_cad.cli.argtypes import int_at_least, number_above, workers_count
+from hd_cad.cli.failures import run_guarded
 
 
 _non_negative_float = number_above(0.0, inclusive=True)
@@ -92,7 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _load(path: str | None):
-    from ..config import load_default_design, load_design
+    from hd_cad.io.design_file import load_default_design, load_design
     return load_default_design() if path is None else load_design(path)
 
 
@@ -106,7 +106,7 @@ def _with_overrides(design, args):
 
 
 def _optimize(design, args):
-    from ..optimize import optimize
+    from hd_cad.optimize.optimizers import optimize
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     return optimize(design, method=args.method, seed=args.seed, workers=args.workers,
                     dask_address=args.dask, progress=progress)
@@ -117,9 +117,9 @@ def _say(text: str) -> None:
 
 
 def cmd_conjugate(args) -> int:
-    from .. import api
-    from .output import staged_output
-    from .writers import write_design_outputs
+    from hd_cad import api
+    from hd_cad.cli.output import staged_output
+    from hd_cad.cli.writers import write_design_outputs
     design = _load(args.design)
     api.profile(design)
     with staged_output(args.out) as stage:
@@ -132,9 +132,9 @@ def cmd_conjugate(args) -> int:
 
 
 def cmd_optimize(args) -> int:
-    from .. import api
-    from .output import staged_output
-    from .writers import write_optimum_outputs
+    from hd_cad import api
+    from hd_cad.cli.output import staged_output
+    from hd_cad.cli.writers import write_optimum_outputs
     design = _with_overrides(_load(args.design), args)
     with staged_output(args.out) as stage:
         result = _optimize(design, args)
@@ -147,7 +147,7 @@ def cmd_optimize(args) -> int:
 
 
 def _metrics_or_none(design):
-    from .. import api
+    from hd_cad import api
     try:
         return api.metrics(design)
     except HdCadError:
@@ -155,10 +155,10 @@ def _metrics_or_none(design):
 
 
 def cmd_sensitivity(args) -> int:
-    from .. import api
-    from ..sensitivity import sensitivity
-    from .output import staged_output
-    from .writers import write_sensitivity_outputs
+    from hd_cad import api
+    from hd_cad.optimize.sensitivity import sensitivity
+    from hd_cad.cli.output import staged_output
+    from hd_cad.cli.writers import write_sensitivity_outputs
     design = _load(args.design)
     api.profile(design)
     with staged_output(args.out) as stage:
@@ -198,11 +198,11 @@ class _RunSteps:
 
 
 def cmd_run(args) -> int:
-    from .. import api
-    from ..report import run_report
-    from ..sensitivity import sensitivity
-    from .output import staged_output
-    from .writers import (write_design_outputs, write_json_summary, write_optimum_outputs,
+    from hd_cad import api
+    from hd_cad.report.run_report import run_report
+    from hd_cad.optimize.sensitivity import sensitivity
+    from hd_cad.cli.output import staged_output
+    from hd_cad.cli.writers import (write_design_outputs, write_json_summary, write_optimum_outputs,
                           write_sensitivity_outputs)
     design = _with_overrides(_load(args.design), args)
     api.profile(design)
@@ -241,9 +241,9 @@ def cmd_run(args) -> int:
 
 
 def cmd_build(args) -> int:
-    from .. import api
-    from .output import staged_output
-    from .writers import write_json_summary
+    from hd_cad import api
+    from hd_cad.cli.output import staged_output
+    from hd_cad.cli.writers import write_json_summary
     design = _load(args.design)
     api.profile(design)
     with staged_output(args.out) as stage:
@@ -299,7 +299,7 @@ def _design_source(args) -> str:
     if path is not None:
         return str(path)
     if args.command == "run":
-        from ..config import default_design_path
+        from hd_cad.io.design_file import default_design_path
         return str(default_design_path())
     return ""
 

@@ -20,7 +20,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-from ..errors import HdCadError, OutputError
+from hd_cad.errors import HdCadError, OutputError
 
 
 class Staging:

@@ -6,15 +6,15 @@ import math
 
 import numpy as np
 
-from ..config import design_to_toml
-from ..conjugate import ConjugatePoints
-from ..design import VARIABLES, Design
-from ..metrics import Metrics
-from ..optimize import OptimizationResult
-from ..profile import SEGMENTS, tooth_geometry
-from ..report import branch_rows
-from ..sensitivity import SensitivityResult
-from .output import Staging
+from hd_cad.io.design_file import design_to_toml
+from hd_cad.model.conjugate import ConjugatePoints
+from hd_cad.design import VARIABLES, Design
+from hd_cad.model.metrics import Metrics
+from hd_cad.optimize.optimizers import OptimizationResult
+from hd_cad.model.profile import SEGMENTS, tooth_geometry
+from hd_cad.report.run_report import branch_rows
+from hd_cad.optimize.sensitivity import SensitivityResult
+from hd_cad.cli.output import Staging
 
 
 def _clean(value):
@@ -41,7 +41,7 @@ def _plot(stage: Staging, name: str, make) -> None:
 def write_design_outputs(stage: Staging, design: Design, points: ConjugatePoints,
                          metrics: Metrics, prefix: str = "") -> None:
     """conjugate.csv, metrics.json, conjugate.png and profile.png."""
-    from .. import plots
+    from hd_cad.report import plots
 
     rows = ((int(b), SEGMENTS[int(sg)], f"{s:.9f}", f"{math.degrees(p):.9f}", f"{x:.9f}",
              f"{y:.9f}", int(r))
@@ -65,7 +65,7 @@ def write_optimum_outputs(stage: Staging, design: Design, optimum: Design,
                           result: OptimizationResult, metrics: Metrics | None,
                           prefix: str = "") -> None:
     """optimum.json, optimum.toml, convergence.png (and pareto.csv for NSGA-II)."""
-    from .. import plots
+    from hd_cad.report import plots
 
     data = dict(zip(VARIABLES, result.x))
     data.update(T=result.fun, T_ave=result.T_ave, nfev=result.nfev, wall_s=result.wall_s)
@@ -90,7 +90,7 @@ def write_optimum_outputs(stage: Staging, design: Design, optimum: Design,
 
 def write_sensitivity_outputs(stage: Staging, sens: SensitivityResult, prefix: str = "") -> None:
     """sensitivity.csv (the sweeps), sensitivity.json, tolerance_table.csv, sensitivity.png."""
-    from .. import plots
+    from hd_cad.report import plots
 
     stage.write_csv(prefix + "sensitivity.csv", ["parameter", "value", "change", "T_mm"],
                     ([s.name, v, v - s.center, "" if math.isnan(t) else t]

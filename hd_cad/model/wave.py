@@ -17,8 +17,8 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipeinc
 
-from .design import WAVE_TYPES, GearData, WaveGeneratorSpec
-from .errors import DesignFileError
+from hd_cad.design import WAVE_TYPES, GearData, WaveGeneratorSpec
+from hd_cad.errors import DesignFileError
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,8 @@ from dataclasses import fields
 
 import numpy as np
 
-from .errors import HdCadError, OptionError
-from .objective import FastEvaluation, FastObjective
+from hd_cad.errors import HdCadError, OptionError
+from hd_cad.model.objective import FastEvaluation, FastObjective
 
 _WORKER_OBJECTIVE: FastObjective | None = None
 

@@ -4,7 +4,7 @@
 Frame 2 (model.md section 3): origin on the gear axis, tooth space 0 centred on +Y2; the
 rigid gear's material lies outside the toothed loop, its tooth spaces open towards the axis.
 The right flank of space 0 (x2 > 0) is the boundary of the region the flexspline tooth
-(with its rim, :func:`hd_cad.profile.outline`) sweeps over the meshing cycle
+(with its rim, :func:`hd_cad.model.profile.outline`) sweeps over the meshing cycle
 (model.md sections 4 and 8), between two circles about the axis:
 
 * the **root circle**: the largest radius the tip land reaches over the cycle (at its
@@ -50,7 +50,7 @@ z2 spaces by rotation through 2 pi k / z2. The toothed loop runs counter-clockwi
 section is the annulus between it and the outer circle (two arcs), less the mounting holes.
 
 **Outer diameter, mounting holes, chamfer** (``[rigid_gear]``): ``mounting_holes`` axial
-through holes (:class:`~hd_cad.geometry2d.Circle`) of ``mounting_hole_diameter_mm``, evenly
+through holes (:class:`~hd_cad.sections.primitives.Circle`) of ``mounting_hole_diameter_mm``, evenly
 spaced on the mounting circle (diameter ``mounting_circle_diameter_mm``; 0: midway between
 the root circle and the outer circle), hole 0 on +Y2 (the centre line of tooth space 0), so
 the section stays mirror-symmetric about Y2. Each hole keeps at least :data:`MIN_WALL_MM` to
@@ -74,14 +74,14 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq, fsolve, minimize_scalar
 
-from .biarc import end_tangent, fit_biarcs, fit_bspline, start_tangent
-from .conjugate import ConjugatePoints, cut_depth, solve
-from .design import FLANK_KINDS, Design, RigidGearSpec  # noqa: F401  (re-exported)
-from .errors import DesignError
-from .geometry2d import Arc, BSpline, Circle, Line, Loop, Primitive, Section
-from .kinematics import meshing, meshing_d_phi, poses, to_frame2
-from .profile import SEGMENTS, ToothGeometry, sample_segment, tooth_geometry
-from .wave import make_wave_generator
+from hd_cad.sections.biarc import end_tangent, fit_biarcs, fit_bspline, start_tangent
+from hd_cad.model.conjugate import ConjugatePoints, cut_depth, solve
+from hd_cad.design import FLANK_KINDS, Design, RigidGearSpec  # noqa: F401  (re-exported)
+from hd_cad.errors import DesignError
+from hd_cad.sections.primitives import Arc, BSpline, Circle, Line, Loop, Primitive, Section
+from hd_cad.model.kinematics import meshing, meshing_d_phi, poses, to_frame2
+from hd_cad.model.profile import SEGMENTS, ToothGeometry, sample_segment, tooth_geometry
+from hd_cad.model.wave import make_wave_generator
 
 CONJUGATE, TIP_PATH = "conjugate", "tip path"
 _PHI = (-math.pi / 2.0, math.pi / 2.0)
@@ -449,7 +449,7 @@ def _tip_path_points(kin: _Kin, phi_lo: float, phi_hi: float, spacing: float):
 def flank_boundary(design: Design, spec: RigidGearSpec | None = None,
                    points: ConjugatePoints | None = None) -> FlankBoundary:
     """The right flank of tooth space 0 in frame 2 before backlash (see the module notes).
-    ``points``: a precomputed :func:`hd_cad.conjugate.solve` of the same design."""
+    ``points``: a precomputed :func:`hd_cad.model.conjugate.solve` of the same design."""
     spec = spec or design.rigid_gear
     kin = _Kin(design)
     g = kin.g
@@ -737,7 +737,7 @@ def _mounting_holes(spec: RigidGearSpec, r_root: float,
 def rigid_gear_section(design: Design, spec: RigidGearSpec | None = None,
                        points: ConjugatePoints | None = None) -> RigidSection:
     """The rigid gear's transverse section for ``design`` (``points``: a precomputed
-    :func:`hd_cad.conjugate.solve` of the same design)."""
+    :func:`hd_cad.model.conjugate.solve` of the same design)."""
     spec = spec or design.rigid_gear
     spec.check()
     gear = design.gear

@@ -1,7 +1,7 @@
 """The cup flexspline's body without the teeth: dimensions, axial profile, exact volume
 (pure numpy, no CAD kernel).
 
-The cup (axis +Z) is the toothed ring of :mod:`hd_cad.flexspline_section`, from z = 0 to
+The cup (axis +Z) is the toothed ring of :mod:`hd_cad.sections.flexspline`, from z = 0 to
 z = b (the face width) at the OPEN end, on a thin cylindrical wall closed at its far end by
 a diaphragm with a hub. With r_b = r_m - t/2 the bore radius, w the cup wall, L the cup
 length (from the ring's far face z = b to the diaphragm's inner face), s the diaphragm and
@@ -35,11 +35,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import Design
-from .errors import DesignError
-from .flexspline_section import bore_radius_mm, outer_loop
-from .geometry2d import Arc, Line, Loop
-from .profile import tooth_geometry
+from hd_cad.design import Design
+from hd_cad.errors import DesignError
+from hd_cad.sections.flexspline import bore_radius_mm, outer_loop
+from hd_cad.sections.primitives import Arc, Line, Loop
+from hd_cad.model.profile import tooth_geometry
 
 #: Smallest wall of material (mm) the checks leave between two surfaces of the cup that
 #: would otherwise touch (tube and root circle, hub and bore, a hole and its neighbours).

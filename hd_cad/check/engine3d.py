@@ -1,7 +1,7 @@
 """The 3D interference check on triangle meshes (numpy, scipy, manifold3d; no CAD kernel).
 
 The undeformed flexspline mesh (part frame: tooth 0 on +Y, axis +Z, ring from z = 0 to
-z = b) is deformed vertex by vertex by :func:`hd_cad.deformation.deform_xyz` at each
+z = b) is deformed vertex by vertex by :func:`hd_cad.check.deformation.deform_xyz` at each
 wave-generator angle and intersected with the rigid gear's mesh (fixed, its own frame).
 Both ``manifold3d.Manifold`` objects are built once; per angle only the flexspline's
 vertex positions change (``Manifold.warp_batch``: 7 ms for the paper ring's 19k
@@ -49,9 +49,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .deformation import cones, deform_xyz, section_positions_mm
-from .design import Design
-from .errors import HdCadError
+from hd_cad.check.deformation import cones, deform_xyz, section_positions_mm
+from hd_cad.design import Design
+from hd_cad.errors import HdCadError
 
 #: Vertices closer than this (mm) to a splitting plane count as lying on it.
 SNAP_MM = 1.0e-7
@@ -414,7 +414,7 @@ def prepare_flexspline(design: Design, mesh: Mesh, refine_angle_deg: float | Non
 
 def deform_vertices(design: Design, theta_rad: float, xyz: np.ndarray,
                     max_levels: int = MAX_Z_LEVELS) -> np.ndarray:
-    """:func:`hd_cad.deformation.deform_xyz` of the vertices (n, 3) at ``theta_rad``.
+    """:func:`hd_cad.check.deformation.deform_xyz` of the vertices (n, 3) at ``theta_rad``.
 
     A coning design evaluates one wave generator per distinct z; when the vertices sit on
     more than ``max_levels`` of them (a cup split along planes through the axis), each
@@ -633,9 +633,9 @@ def check_3d(design: Design, flex_mesh: Mesh | PreparedFlexspline, rigid_mesh: M
             :func:`prepare_flexspline` (a plain :class:`Mesh` is used as it is).
         rigid_mesh: the rigid gear's mesh in its own frame (tooth space 0 on +Y).
         thetas_rad: wave-generator angles (A,), e.g.
-            :func:`hd_cad.interference2d.wave_angles_rad`.
+            :func:`hd_cad.check.engine2d.wave_angles_rad`.
         z_sections_mm: section positions (S,), sorted (default: ``design.check.sections``
-            of :func:`hd_cad.deformation.section_positions_mm`).
+            of :func:`hd_cad.check.deformation.section_positions_mm`).
         progress: called with (angles done, angles) after each angle.
         depths: compute the section depths (else NaN where O is not empty); their
             search samples the outlines every ``DEPTH_STEP_FRACTION`` x

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import GearData
-from .wave import WaveGenerator, WaveState
+from hd_cad.design import GearData
+from hd_cad.model.wave import WaveGenerator, WaveState
 
 
 @dataclass(frozen=True)

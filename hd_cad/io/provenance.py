@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .errors import HdCadError, OptionError
+from hd_cad.errors import HdCadError, OptionError
 
 #: The sidecar ``hd-cad build`` writes beside its files.
 SIDECAR = "parts.json"
@@ -46,10 +46,10 @@ def design_values(design) -> dict[str, dict[str, Any]]:
     """The fingerprinted values of ``design``: {table: {key: value}}, JSON types.
 
     Values are as a design file holds them (read back from
-    :func:`hd_cad.config.design_to_toml`, so 15 and 15.0 are one value); a key left at a
+    :func:`hd_cad.io.design_file.design_to_toml`, so 15 and 15.0 are one value); a key left at a
     default that follows from the gear data (None) is ``None``.
     """
-    from .config import design_to_toml
+    from hd_cad.io.design_file import design_to_toml
     parsed = tomllib.loads(design_to_toml(design))
     wanted = {t: None for t in GEOMETRY_TABLES} | GEOMETRY_KEYS
     out: dict[str, dict[str, Any]] = {}
@@ -93,7 +93,7 @@ def file_sha256(path: str | Path) -> str:
 
 def parts_record(design, files: Mapping[str, str | Path]) -> dict[str, Any]:
     """The sidecar's content for ``files`` ({file name: path to read}) built from ``design``."""
-    from . import __version__
+    from hd_cad import __version__
     return {"format": SIDECAR_FORMAT, "format_version": SIDECAR_VERSION,
             "hd_cad_version": __version__, "design": design_fingerprint(design),
             "files": {name: {"sha256": file_sha256(p), "bytes": Path(p).stat().st_size}

@@ -14,11 +14,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .design import Design
-from .kinematics import (flank_matrix, meshing, meshing_d_phi, pose_matrix, poses,
+from hd_cad.design import Design
+from hd_cad.model.kinematics import (flank_matrix, meshing, meshing_d_phi, pose_matrix, poses,
                          to_frame1, to_frame2)
-from .profile import SEGMENTS, ToothGeometry, sample_segment, tooth_geometry, tooth_depth_mm
-from .wave import WaveGenerator, make_wave_generator
+from hd_cad.model.profile import SEGMENTS, ToothGeometry, sample_segment, tooth_geometry, tooth_depth_mm
+from hd_cad.model.wave import WaveGenerator, make_wave_generator
 
 PHI_RANGE = (-math.pi / 2.0, math.pi / 2.0)
 

@@ -1,6 +1,6 @@
 """Optimising the six tooth variables (model.md section 6).
 
-Three methods share one objective (:class:`hd_cad.objective.FastObjective`, penalised T in mm)
+Three methods share one objective (:class:`hd_cad.model.objective.FastObjective`, penalised T in mm)
 and one evaluator (serial, processes or Dask):
 
 - ``"ga"``: the paper's genetic algorithm (pymoo GA: population 100, SBX crossover with
@@ -23,10 +23,10 @@ from typing import Callable
 
 import numpy as np
 
-from .design import METHODS, VARIABLES, Design
-from .errors import HdCadError
-from .evaluation import Evaluator
-from .objective import OK, PENALTY_MM, FastObjective
+from hd_cad.design import METHODS, VARIABLES, Design
+from hd_cad.errors import HdCadError
+from hd_cad.optimize.evaluation import Evaluator
+from hd_cad.model.objective import OK, PENALTY_MM, FastObjective
 
 #: callback(generation, best_x, best_T) -> True to stop the run.
 Callback = Callable[[int, np.ndarray, float], bool | None]

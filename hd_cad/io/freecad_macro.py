@@ -20,12 +20,12 @@ from collections.abc import Mapping
 from importlib.resources import files
 from typing import TYPE_CHECKING
 
-from . import __version__
-from .errors import HdCadError
+from hd_cad import __version__
+from hd_cad.errors import HdCadError
 
 if TYPE_CHECKING:
-    from .design import Design
-    from .metrics import Metrics
+    from hd_cad.design import Design
+    from hd_cad.model.metrics import Metrics
 
 #: The template's name in ``hd_cad.templates/freecad`` and the name the CLI writes it under.
 TEMPLATE_NAME = "import_drive.FCMacro"

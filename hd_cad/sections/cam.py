@@ -20,11 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from .design import Design
-from .errors import DesignError
-from .geometry2d import BSpline, Loop, Section
-from .metrics import polyline_distance
-from .wave import make_wave_generator
+from hd_cad.design import Design
+from hd_cad.errors import DesignError
+from hd_cad.sections.primitives import BSpline, Loop, Section
+from hd_cad.model.metrics import polyline_distance
+from hd_cad.model.wave import make_wave_generator
 
 
 @dataclass(frozen=True)

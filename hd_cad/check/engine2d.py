@@ -1,8 +1,8 @@
 """The 2D interference check on exact sections (pure numpy; manifold3d for overlap areas).
 
 At each wave-generator angle and axial section, every flexspline tooth cell (its exact
-arcs and line, top land and root lands: :mod:`hd_cad.flexspline_section`) is placed by the
-model's pose (:mod:`hd_cad.deformation`) in its rigid tooth space. The rigid gear's
+arcs and line, top land and root lands: :mod:`hd_cad.sections.flexspline`) is placed by the
+model's pose (:mod:`hd_cad.check.deformation`) in its rigid tooth space. The rigid gear's
 boundary near that space (its exact primitives, sampled) is carried into the tooth's own
 frame, where the signed distance to the tooth cell is exact (distance to arcs and lines,
 positive outside the material). Per tooth pair:
@@ -33,14 +33,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .resources import require_check_2d_memory
-from .deformation import section_positions_mm, section_wave, space_offset, tooth_phi_rad
-from .design import Design
-from .flexspline_section import tooth_primitives, bore_radius_mm
-from .geometry2d import Arc, Line, Primitive
-from .kinematics import poses
-from .profile import ToothGeometry, flank_x_at_y, tooth_geometry
-from .rigid_section import RigidSection
+from hd_cad.resources import require_check_2d_memory
+from hd_cad.check.deformation import section_positions_mm, section_wave, space_offset, tooth_phi_rad
+from hd_cad.design import Design
+from hd_cad.sections.flexspline import tooth_primitives, bore_radius_mm
+from hd_cad.sections.primitives import Arc, Line, Primitive
+from hd_cad.model.kinematics import poses
+from hd_cad.model.profile import ToothGeometry, flank_x_at_y, tooth_geometry
+from hd_cad.sections.rigid import RigidSection
 
 #: Coarse sampling step along the rigid boundary (mm) and the refinement factor.
 COARSE_STEP_MM = 0.05

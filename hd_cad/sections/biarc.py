@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from .geometry2d import Arc, BSpline, Line, Primitive
+from hd_cad.sections.primitives import Arc, BSpline, Line, Primitive
 
 #: Arcs of larger radius (mm) become lines: their end points would carry rounding errors of
 #: R * 1e-16 and more, and their sagitta is below L^2 / (8 R).

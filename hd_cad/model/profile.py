@@ -13,8 +13,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .design import GearData, ToothVariables
-from .errors import NotAToothError
+from hd_cad.design import GearData, ToothVariables
+from hd_cad.errors import NotAToothError
 
 #: Segment codes used in arrays and CSV files.
 SEGMENTS: tuple[str, ...] = ("AB", "BC", "CD")

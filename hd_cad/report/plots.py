@@ -16,12 +16,12 @@ if TYPE_CHECKING:                                  # pragma: no cover - typing o
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from .conjugate import ConjugatePoints
-    from .design import Design
-    from .metrics import Metrics
-    from .optimize import OptimizationResult
-    from .profile import ToothGeometry
-    from .sensitivity import SensitivityResult
+    from hd_cad.model.conjugate import ConjugatePoints
+    from hd_cad.design import Design
+    from hd_cad.model.metrics import Metrics
+    from hd_cad.optimize.optimizers import OptimizationResult
+    from hd_cad.model.profile import ToothGeometry
+    from hd_cad.optimize.sensitivity import SensitivityResult
 
 __all__ = ["plot_profile", "plot_conjugate", "plot_convergence", "plot_sensitivity",
            "SEGMENT_COLORS", "BRANCH_COLORS"]
@@ -64,7 +64,7 @@ def plot_profile(geometry: "ToothGeometry", design: "Design") -> "Figure":
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
-    from .profile import SEGMENTS, outline, sample_segment
+    from hd_cad.model.profile import SEGMENTS, outline, sample_segment
 
     g = geometry
     # Fixed layout: an equal-aspect axes beside a column for the value box and the legend
@@ -189,9 +189,9 @@ def plot_conjugate(points: "ConjugatePoints", design: "Design",
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    from .kinematics import poses, to_frame2
-    from .profile import SEGMENTS, outline, tooth_geometry
-    from .wave import make_wave_generator
+    from hd_cad.model.kinematics import poses, to_frame2
+    from hd_cad.model.profile import SEGMENTS, outline, tooth_geometry
+    from hd_cad.model.wave import make_wave_generator
 
     gear = design.gear
     g = tooth_geometry(gear, design.tooth)
@@ -443,7 +443,7 @@ def plot_sensitivity(result: "SensitivityResult") -> "Figure":
     from matplotlib.ticker import MaxNLocator
     from matplotlib.transforms import blended_transform_factory
 
-    from .sensitivity import PAPER_OPTIMUM, paper_tolerance
+    from hd_cad.optimize.sensitivity import PAPER_OPTIMUM, paper_tolerance
 
     # Hatched, so that where it lies over this model's (green) range both stay readable.
     paper_style = dict(facecolor=to_rgba("#6a1b9a", 0.06), edgecolor="#6a1b9a", lw=1.0,

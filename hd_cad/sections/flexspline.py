@@ -1,6 +1,6 @@
 """The flexspline's transverse section as exact arcs and lines (pure numpy, no CAD kernel).
 
-The undeformed flexspline: tooth i is the DCA tooth of :mod:`hd_cad.profile` placed with its
+The undeformed flexspline: tooth i is the DCA tooth of :mod:`hd_cad.model.profile` placed with its
 frame-1 origin on the neutral circle r_m at polar angle pi/2 + 2 pi i / z1, Y1 radial. Each
 tooth contributes eight primitives to the counter-clockwise outer loop: the concave arc,
 the tangent line and the convex arc of the right flank (upwards), the top land (an arc about
@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import math
 
-from .design import GearData
-from .geometry2d import Arc, Circle, Line, Loop, Primitive, Section
-from .profile import ToothGeometry
+from hd_cad.design import GearData
+from hd_cad.sections.primitives import Arc, Circle, Line, Loop, Primitive, Section
+from hd_cad.model.profile import ToothGeometry
 
 
 def tooth_primitives(g: ToothGeometry, r_m: float) -> list[Primitive]:

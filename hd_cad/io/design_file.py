@@ -9,7 +9,7 @@ key and the offending value. Every size has an upper limit that no real drive re
 (:data:`LIMITS`), so a typo cannot start a run that takes hours or all the memory; the
 checks across tables (the tooth difference, the sector count, the cup's and the cam's
 proportions, the check's settings) run when the design loads too. Whether the six tooth
-variables make a tooth is checked elsewhere (:mod:`hd_cad.profile`).
+variables make a tooth is checked elsewhere (:mod:`hd_cad.model.profile`).
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from .design import (
+from hd_cad.design import (
     MAX_CHECK_ANGLES,
     MAX_CHECK_ANGLES_3D,
     MAX_CHECK_SECTIONS,
@@ -46,7 +46,7 @@ from .design import (
     ToothVariables,
     WaveGeneratorSpec,
 )
-from .errors import DesignFileError
+from hd_cad.errors import DesignFileError
 
 __all__ = [
     "load_design",
@@ -339,7 +339,7 @@ def design_from_mapping(data: Mapping[str, Any], source: str = "<design>") -> De
 def _check_across(design: Design, source: str) -> None:
     """The checks that need more than one table, run when the design loads (rather than
     when a late step of a long run would meet the problem)."""
-    from .errors import HdCadError
+    from hd_cad.errors import HdCadError
     g = design.gear
     d = g.module_mm * g.z_flexspline
     if g.face_width_mm > MAX_FACE_WIDTH_PER_DIAMETER * d:
@@ -360,13 +360,13 @@ def _check_across(design: Design, source: str) -> None:
         design.rigid_gear.check()
         design.check.check(g)
         if design.flexspline.kind == "cup":
-            from .cup_geometry import cup_dimensions
-            from .errors import NotAToothError
+            from hd_cad.sections.cup import cup_dimensions
+            from hd_cad.errors import NotAToothError
             try:
                 cup_dimensions(design)
             except NotAToothError:       # the tooth is checked by the profile, later
                 pass
-        from .cam_section import check_cam_fits
+        from hd_cad.sections.cam import check_cam_fits
         check_cam_fits(design)
     except HdCadError as err:
         raise DesignFileError(f"{source}: {err}") from err
@@ -438,7 +438,7 @@ def _write_table(spec: _Table, obj: Any, prefix: str, lines: list[str]) -> None:
 
 def design_to_toml(design: Design) -> str:
     """Write every table and key of ``design`` as TOML that :func:`load_design` reads back equal."""
-    lines: list[str] = ["# hd_cad design file (written by hd_cad.config.design_to_toml)", ""]
+    lines: list[str] = ["# hd_cad design file (written by hd_cad.io.design_file.design_to_toml)", ""]
     for name, spec in _SCHEMA.items():
         _write_table(spec, getattr(design, name), name, lines)
     return "\n".join(lines)

@@ -14,11 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import Design
-from .metrics import longest_run
-from .kinematics import flank_matrix, meshing, meshing_d_phi, pose_matrix, poses
-from .profile import derive, feasible_mask, sample_segment, violations
-from .wave import make_wave_generator
+from hd_cad.design import Design
+from hd_cad.model.metrics import longest_run
+from hd_cad.model.kinematics import flank_matrix, meshing, meshing_d_phi, pose_matrix, poses
+from hd_cad.model.profile import derive, feasible_mask, sample_segment, violations
+from hd_cad.model.wave import make_wave_generator
 
 #: Objective value of a design with no usable T: larger than any real T (mm).
 PENALTY_MM = 100.0

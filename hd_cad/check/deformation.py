@@ -29,9 +29,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from .design import Design, GearData
-from .kinematics import poses
-from .wave import WaveGenerator, make_wave_generator
+from hd_cad.design import Design, GearData
+from hd_cad.model.kinematics import poses
+from hd_cad.model.wave import WaveGenerator, make_wave_generator
 
 
 def tooth_phi_rad(gear: GearData, theta_rad: float) -> np.ndarray:
@@ -89,7 +89,7 @@ def section_coefficient(design: Design, z_mm: float) -> float:
     k = design.wave_generator.deformation_coefficient
     if not cones(design):
         return k
-    from .cup_geometry import cup_dimensions
+    from hd_cad.sections.cup import cup_dimensions
     z_d = cup_dimensions(design).z_diaphragm
     z_ref = reference_z_mm(design)
     return max(0.0, k * (z_mm - z_d) / (z_ref - z_d))

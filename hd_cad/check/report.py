@@ -16,8 +16,8 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
-from .design import CheckSettings
-from .interference2d import Check2D
+from hd_cad.design import CheckSettings
+from hd_cad.check.engine2d import Check2D
 
 
 @dataclass(frozen=True)
@@ -138,7 +138,7 @@ def build_report(settings: CheckSettings, d2: Check2D, d3=None, *, parts_source:
                  seconds_2d: float, seconds_3d: float | None = None,
                  mesh_info: dict[str, Any] | None = None) -> CheckReport:
     """Combine the engines' results into cases and verdicts. ``d3``: a
-    :class:`hd_cad.interference3d.Check3D` on a subset of ``d2``'s angles, or None."""
+    :class:`hd_cad.check.engine3d.Check3D` on a subset of ``d2``'s angles, or None."""
     pen = d2.penetration_mm
     clear = d2.min_clearance_mm
     contact = d2.teeth_in_contact

@@ -12,14 +12,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .plots import _new_figure
+from hd_cad.report.plots import _new_figure
 
 if TYPE_CHECKING:                                  # pragma: no cover - typing only
     from matplotlib.figure import Figure
 
-    from .design import CheckSettings, Design
-    from .interference2d import Check2D, ToothCell
-    from .rigid_section import RigidSection
+    from hd_cad.design import CheckSettings, Design
+    from hd_cad.check.engine2d import Check2D, ToothCell
+    from hd_cad.sections.rigid import RigidSection
 
 
 def plot_check_angles(d2: "Check2D", settings: "CheckSettings", d3=None) -> "Figure":
@@ -66,8 +66,8 @@ def _placed(gear, wave, polys, cell, theta_rad: float, tooth: int, neighbours: i
     """The outlines (frame 2) of the teeth tooth - n .. tooth + n at their poses and of the
     rigid spaces nearest to them: (teeth [(j, X, Y)], rigid [(material polygon X, Y,
     toothed boundary X, Y)])."""
-    from .deformation import from_space_frame, space_offset, tooth_phi_rad
-    from .kinematics import poses, to_frame2
+    from hd_cad.check.deformation import from_space_frame, space_offset, tooth_phi_rad
+    from hd_cad.model.kinematics import poses, to_frame2
 
     phi = tooth_phi_rad(gear, theta_rad)
     teeth, spaces = [], set()
@@ -86,9 +86,9 @@ def _placed(gear, wave, polys, cell, theta_rad: float, tooth: int, neighbours: i
 
 def _closest_rigid_point(design, rs, cell, wave, theta_rad: float, tooth: int):
     """Frame-2 point of the rigid boundary nearest to (deepest in) ``tooth``."""
-    from .deformation import from_space_frame, space_offset, tooth_phi_rad
-    from .interference2d import _to_cell, cell_signed_distance, rigid_samples
-    from .kinematics import poses
+    from hd_cad.check.deformation import from_space_frame, space_offset, tooth_phi_rad
+    from hd_cad.check.engine2d import _to_cell, cell_signed_distance, rigid_samples
+    from hd_cad.model.kinematics import poses
 
     gear = design.gear
     pts = rigid_samples(rs, gear.z_rigid).points
@@ -114,8 +114,8 @@ def plot_worst_pose(design: "Design", rs: "RigidSection", cell: "ToothCell",
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    from .deformation import section_wave
-    from .interference2d import OverlapPolygons
+    from hd_cad.check.deformation import section_wave
+    from hd_cad.check.engine2d import OverlapPolygons
 
     gear = design.gear
     wave = section_wave(design, z_mm)

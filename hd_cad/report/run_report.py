@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 
-from .conjugate import ConjugatePoints
-from .design import VARIABLES, Design
-from .metrics import Metrics
-from .optimize import OptimizationResult
-from .profile import SEGMENTS
-from .sensitivity import PAPER_TOLERANCES, SensitivityResult
+from hd_cad.model.conjugate import ConjugatePoints
+from hd_cad.design import VARIABLES, Design
+from hd_cad.model.metrics import Metrics
+from hd_cad.optimize.optimizers import OptimizationResult
+from hd_cad.model.profile import SEGMENTS
+from hd_cad.optimize.sensitivity import PAPER_TOLERANCES, SensitivityResult
 
 #: The paper's published figures at its optimum (mm).
 PAPER_T_MM = 5.4e-3

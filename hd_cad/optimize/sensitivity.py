@@ -13,8 +13,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .design import VARIABLES, Design, ToothVariables
-from .objective import OK, FastObjective
+from hd_cad.design import VARIABLES, Design, ToothVariables
+from hd_cad.model.objective import OK, FastObjective
 
 #: The paper's second table: the suggested range of each variable for T < 0.01 mm.
 PAPER_TOLERANCES: dict[str, tuple[float, float]] = {

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .errors import ConjugateError
+from hd_cad.errors import ConjugateError
 
 
 @dataclass(frozen=True)

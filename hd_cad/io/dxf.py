@@ -1,8 +1,8 @@
 """DXF drawings of the parts' transverse sections, from geometry2d (ezdxf, no CAD kernel).
 
-Each primitive becomes one entity, exactly: a :class:`~hd_cad.geometry2d.Line` a LINE, an
-:class:`~hd_cad.geometry2d.Arc` an ARC, a :class:`~hd_cad.geometry2d.BSpline` a SPLINE
-with the same control points, knots and degree, a :class:`~hd_cad.geometry2d.Circle` a
+Each primitive becomes one entity, exactly: a :class:`~hd_cad.sections.primitives.Line` a LINE, an
+:class:`~hd_cad.sections.primitives.Arc` an ARC, a :class:`~hd_cad.sections.primitives.BSpline` a SPLINE
+with the same control points, knots and degree, a :class:`~hd_cad.sections.primitives.Circle` a
 CIRCLE, so wire-cutting and shaping controllers can take arcs and lines as G02/G03 and G01
 moves. One layer per part; units millimetres ($INSUNITS = 4). The file is written to a
 temporary file in the target folder and renamed at the end: whole or not at all.
@@ -17,8 +17,8 @@ import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
-from .errors import OutputError
-from .geometry2d import Arc, BSpline, Circle, Line, Loop, Primitive, Section
+from hd_cad.errors import OutputError
+from hd_cad.sections.primitives import Arc, BSpline, Circle, Line, Loop, Primitive, Section
 
 #: DXF $INSUNITS code for millimetres.
 INSUNITS_MM = 4
