@@ -14,7 +14,7 @@
 set -uo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 repo="$(cd "$here/../.." && pwd)"
-design="${1:-$repo/hd_cad/templates/designs/paper_case.toml}"
+design="${1:-$repo/templates/designs/paper_case.toml}"
 out="${2:-hd_cad_check}"
 
 if [ "${HD_CAD_SKIP_INSTALL:-0}" != "1" ]; then
