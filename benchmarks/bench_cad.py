@@ -19,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from hd_cad.cad import kernel
+from hd_cad.cad import inspect, kernel
 from hd_cad.cad.export import export_step, export_stl, import_step
 from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
 from hd_cad.io.design_file import load_default_design
@@ -35,7 +35,7 @@ def _timed(fn):
 
 def _valid(shape) -> bool:
     try:
-        kernel.check_valid(shape.wrapped, "part")
+        inspect.check_valid(shape.wrapped, "part")
         return True
     except kernel.CadError:
         return False
@@ -51,10 +51,10 @@ def _pipeline(name: str, build, out: Path, stl: bool = True) -> dict:
     t_stl = math.nan
     if stl:
         _, t_stl = _timed(lambda: export_stl(solid, out / f"{name}.stl", STL_TOLERANCE_MM))
-    v, v_back = kernel.volume(solid.wrapped), kernel.volume(back.wrapped)
+    v, v_back = inspect.volume(solid.wrapped), inspect.volume(back.wrapped)
     return {"name": name, "build": t_build, "check": t_check, "step": t_step,
             "import": t_import, "stl": t_stl, "valid": valid,
-            "faces": len(kernel.face_kinds(solid.wrapped)),
+            "faces": len(inspect.face_kinds(solid.wrapped)),
             "step_mb": step.stat().st_size / 1e6, "volume_back_rel": abs(v_back - v) / v}
 
 

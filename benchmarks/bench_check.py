@@ -30,13 +30,8 @@ from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid
 from hd_cad.io.design_file import load_default_design
 from hd_cad.check.deformation import deform_xyz
 from hd_cad.check.engine2d import check_2d, wave_angles_rad
-from hd_cad.check.engine3d import (
-    Mesh,
-    _manifold,
-    check_3d,
-    prepare_flexspline,
-    slab_widths_mm,
-)
+from hd_cad.check.engine3d import check_3d, prepare_flexspline, slab_widths_mm
+from hd_cad.check.mesh import Mesh, to_manifold as _manifold
 from hd_cad.sections.rigid import rigid_gear_section
 
 

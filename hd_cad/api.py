@@ -1,26 +1,36 @@
-"""The Python API: one function per step, each returning frozen dataclasses.
+"""The Python API: one function per stage of the pipeline, each returning frozen dataclasses.
 
     design = load_design("my.toml")          # or default_design()
     geometry = profile(design)               # ToothGeometry (raises NotAToothError)
     points = conjugate(design)               # ConjugatePoints, branches 1-6, real/inside
     m = metrics(design, points)              # Metrics: T, T_ave and the others
     best = optimize(design, seed=1)          # OptimizationResult
-    sens = sensitivity(design.with_tooth(design.tooth.with_vector(best.x)))
+    design = optimized_design(design, best)
+    sens = sensitivity(design)               # SensitivityResult (sweeps, tolerance table)
+    parts = build(design)                    # BuildResult: solids, volumes; writes nothing
+    summary = export(parts, "out/parts")     # STEP, STL, DXF, parts.json, FreeCAD macro
+    report = check(design)                   # CheckReport: cases, worst pose, meshes
+    result = run(design, "out")              # all of it, with report.md
+
+Importing this module loads no CAD kernel: :func:`build`, :func:`export` and :func:`check`
+import it when called.
 """
 
 from __future__ import annotations
 
+from hd_cad.design import Design
 from hd_cad.io.design_file import load_default_design, load_design
 from hd_cad.model.conjugate import ConjugatePoints, solve
-from hd_cad.design import Design
-from hd_cad.model.metrics import Metrics, dual_conjugate_metrics
-from hd_cad.optimize.optimizers import OptimizationResult, optimize
+from hd_cad.model.metrics import Metrics, branch_arrays, design_metrics
 from hd_cad.model.profile import ToothGeometry, tooth_geometry
+from hd_cad.optimize.optimizers import OptimizationResult, optimize
 from hd_cad.optimize.sensitivity import SensitivityResult, sensitivity
+from hd_cad.pipeline import RunResult, run
 
 __all__ = ["load_design", "default_design", "profile", "conjugate", "metrics", "optimize",
-           "sensitivity", "optimized_design", "Design", "ToothGeometry", "ConjugatePoints",
-           "Metrics", "OptimizationResult", "SensitivityResult"]
+           "optimized_design", "sensitivity", "build", "export", "check", "run",
+           "branch_arrays", "Design", "ToothGeometry", "ConjugatePoints", "Metrics",
+           "OptimizationResult", "SensitivityResult", "RunResult"]
 
 
 def default_design() -> Design:
@@ -38,21 +48,42 @@ def conjugate(design: Design) -> ConjugatePoints:
     return solve(design)
 
 
-def branch_arrays(points: ConjugatePoints, branch: int) -> dict:
-    """One branch as arrays ``x, y`` (mm), ``phi`` (rad), ``real`` ordered by s."""
-    b = points.select(branch)
-    return dict(x=b.x2_mm, y=b.y2_mm, phi=b.phi_rad, real=b.real)
-
-
 def metrics(design: Design, points: ConjugatePoints | None = None) -> Metrics:
     """T, T_ave and the polynomial-free metrics of profiles 2 and 5."""
-    points = conjugate(design) if points is None else points
-    o = design.objective
-    return dual_conjugate_metrics(branch_arrays(points, 2), branch_arrays(points, 5),
-                                  degree=o.degree, n_points=o.n_points,
-                                  gap_tolerance_mm=o.gap_tolerance_mm)
+    return design_metrics(design, points)
 
 
 def optimized_design(design: Design, result: OptimizationResult) -> Design:
     """The input design with the optimum's tooth."""
     return design.with_tooth(design.tooth.with_vector(result.x))
+
+
+def build(design: Design, parts: tuple[str, ...] | None = None, *, points=None, log=None):
+    """The drive's parts as solids (:class:`hd_cad.cad.build.BuildResult`): each part's
+    section, build123d solid, kernel and exact volumes (mm^3) and curve deviations (mm).
+    ``parts``: names from ``("flexspline", "rigid_gear", "wave_generator")`` (default all).
+    Writes nothing."""
+    from hd_cad.cad.build import PARTS
+    from hd_cad.cad.build import build as build_parts
+    return build_parts(design, tuple(parts) if parts else PARTS, points=points, log=log)
+
+
+def export(parts, out_dir, formats: tuple[str, ...] | None = None, *,
+           stl_tolerance_mm: float | None = None, log=None) -> dict:
+    """Write a :func:`build` result into ``out_dir`` (STEP, STL, DXF, ``parts.json``, and the
+    FreeCAD macro when all three parts go out as STEP), all files or none; returns the
+    summary that ``build.json`` holds."""
+    from hd_cad.cad.build import FORMATS, STL_TOLERANCE_MM
+    from hd_cad.cad.build import export as export_parts
+    from hd_cad.io.staging import staged_output
+    with staged_output(out_dir) as stage:
+        return export_parts(parts, stage, tuple(formats) if formats else FORMATS,
+                            stl_tolerance_mm=stl_tolerance_mm or STL_TOLERANCE_MM, log=log)
+
+
+def check(design: Design, **options):
+    """The interference check of ``design`` (:func:`hd_cad.check.run.check`: the parts
+    built from the design, or the STEP files in ``parts_dir=``), as a report object with
+    the cases, the verdict, the worst pose and the meshes. Writes nothing."""
+    from hd_cad.check.run import check as run_check
+    return run_check(design, **options)

@@ -34,7 +34,7 @@ VARIABLES: tuple[str, ...] = ("rho_a_mm", "rho_f_mm", "gamma_deg", "h_l1_mm", "h
 
 @dataclass(frozen=True)
 class GearData:
-    """Fixed gear data (model.md section 1). Lengths in mm."""
+    """Fixed gear data (docs/model.md section 1). Lengths in mm."""
 
     module_mm: float = 0.5
     z_flexspline: int = 200
@@ -73,7 +73,7 @@ class WaveGeneratorSpec:
 
 @dataclass(frozen=True)
 class ToothVariables:
-    """The six design variables of the DCA tooth (model.md section 2)."""
+    """The six design variables of the DCA tooth (docs/model.md section 2)."""
 
     rho_a_mm: float = 0.71
     rho_f_mm: float = 0.80
@@ -98,7 +98,7 @@ class ToothVariables:
 
 @dataclass(frozen=True)
 class ObjectiveSettings:
-    """How T and the metrics are computed (model.md section 5)."""
+    """How T and the metrics are computed (docs/model.md section 5)."""
 
     degree: int = 4
     n_points: int = 50

@@ -19,9 +19,9 @@ def main(path: str) -> None:
     stage = "loading"
     try:
         design = load_design(path)
-        from hd_cad.cad import kernel
+        from hd_cad.cad import inspect
         from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
-        from hd_cad.cli.build_cmd import expected_volume_mm3
+        from hd_cad.sections.volumes import expected_volume_mm3
         from hd_cad.sections.flexspline import ring_section
         from hd_cad.model.profile import tooth_geometry
         from hd_cad.sections.rigid import rigid_gear_section
@@ -30,17 +30,17 @@ def main(path: str) -> None:
         stage = "flexspline"
         fs = flexspline_solid(design)
         area = ring_section(design.gear, tooth_geometry(design.gear, design.tooth)).area()
-        out["flexspline"] = [kernel.volume(fs.wrapped),
+        out["flexspline"] = [inspect.volume(fs.wrapped),
                              expected_volume_mm3(design, "flexspline", area)]
         stage = "rigid gear"
         rs = rigid_gear_section(design)
         rg = rigid_gear_solid(design, section=rs)
-        out["rigid_gear"] = [kernel.volume(rg.wrapped),
+        out["rigid_gear"] = [inspect.volume(rg.wrapped),
                              expected_volume_mm3(design, "rigid_gear", rs.section.area())]
         stage = "cam"
         cam = wave_generator_cam_solid(design)
         out["cam_valid"] = True
-        kernel.check_valid(cam.wrapped, "cam")
+        inspect.check_valid(cam.wrapped, "cam")
     except HdCadError as err:
         out = {"status": "error", "stage": stage, "message": str(err)}
     print(json.dumps(out))

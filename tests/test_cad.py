@@ -25,7 +25,7 @@ pytest.importorskip("cadquery")
 
 from scipy.interpolate import make_interp_spline
 
-from hd_cad.cad import kernel
+from hd_cad.cad import inspect, kernel
 from hd_cad.cad.export import (
     atomic_path,
     export_assembly_step,
@@ -76,11 +76,11 @@ def rel(a: float, b: float) -> float:
 
 def test_flexspline_is_one_valid_solid_with_the_section_volume(flex):
     solid, _ = flex
-    kernel.check_valid(solid.wrapped, "flexspline")       # raises if not
+    inspect.check_valid(solid.wrapped, "flexspline")       # raises if not
     assert solid.is_valid
     assert len(kernel.solids(solid.wrapped)) == 1
     assert solid.label == "flexspline"
-    assert rel(kernel.volume(solid.wrapped), VOLUME) < 1e-6
+    assert rel(inspect.volume(solid.wrapped), VOLUME) < 1e-6
     bb = solid.bounding_box()
     r_tip = math.hypot(float(GEOM.x_A), DESIGN.gear.neutral_radius_mm + GEOM.y_tip)
     assert bb.min.Z == pytest.approx(0.0, abs=1e-9)
@@ -93,7 +93,7 @@ def test_flexspline_has_200_teeth_counted_by_flank_faces(flex):
     (normal in the XY plane) and a concave cylinder (rho_f), plus a top land; the root
     lands are split once more at each of the sector cuts."""
     solid, n_sectors = flex
-    kinds = kernel.face_kinds(solid.wrapped)
+    kinds = inspect.face_kinds(solid.wrapped)
     cyl = Counter(round(r, 9) for k, r, _ in kinds if k == "cylinder")
     planes = Counter(round(abs(nz), 9) for k, _, nz in kinds if k == "plane")
     rho_a, rho_f = float(GEOM.rho_a), float(GEOM.rho_f)
@@ -115,9 +115,9 @@ def test_sectors_need_not_divide_the_tooth_count():
     """7 sectors of 28 or 29 whole teeth: one valid solid of the ring's exact volume."""
     solid = flexspline_solid(DESIGN, n_sectors=7)
     area = ring_section(DESIGN.gear, GEOM).area()
-    assert kernel.volume(solid.wrapped) == pytest.approx(area * DESIGN.gear.face_width_mm,
+    assert inspect.volume(solid.wrapped) == pytest.approx(area * DESIGN.gear.face_width_mm,
                                                          rel=1e-9)
-    planes = Counter(round(abs(nz), 9) for k, _, nz in kernel.face_kinds(solid.wrapped)
+    planes = Counter(round(abs(nz), 9) for k, _, nz in inspect.face_kinds(solid.wrapped)
                      if k == "plane")
     assert planes[1.0] == 2 * 7
     for bad in (0, Z1 + 1):
@@ -212,8 +212,8 @@ def test_glue_of_separate_pieces_is_refused():
 def test_glued_sectors_keep_their_faces_and_add_up():
     left, right = Section(_square(0.0)), Section(_square(2.0))
     s = ring_solid([left, right], 3.0, name="pair")
-    assert rel(kernel.volume(s.wrapped), 24.0) < 1e-12
-    kinds = Counter(k for k, _, _ in kernel.face_kinds(s.wrapped))
+    assert rel(inspect.volume(s.wrapped), 24.0) < 1e-12
+    kinds = Counter(k for k, _, _ in inspect.face_kinds(s.wrapped))
     assert kinds["plane"] == 6 + 4        # 6 sides of the box, both end faces split in two
 
 
@@ -225,11 +225,11 @@ def test_fast_sector_sweep_equals_the_boolean_glue():
     sectors = sector_sections(gear, GEOM, 8)
     fast = ring_solid(sectors, WIDTH, name="fast")
     slow = kernel.glue([kernel.prism(kernel.face(s), WIDTH) for s in sectors], "slow")
-    kernel.check_valid(slow, "slow")
-    assert Counter(kernel.face_kinds(fast.wrapped)) == Counter(kernel.face_kinds(slow))
+    inspect.check_valid(slow, "slow")
+    assert Counter(inspect.face_kinds(fast.wrapped)) == Counter(inspect.face_kinds(slow))
     exact = ring_section(gear, GEOM).area() * WIDTH
-    assert rel(kernel.volume(fast.wrapped), exact) < 1e-9
-    assert rel(kernel.volume(slow), exact) < 1e-9
+    assert rel(inspect.volume(fast.wrapped), exact) < 1e-9
+    assert rel(inspect.volume(slow), exact) < 1e-9
 
 
 def test_sectors_that_share_part_of_an_edge_fall_back_to_the_fuse():
@@ -237,7 +237,7 @@ def test_sectors_that_share_part_of_an_edge_fall_back_to_the_fuse():
     p = [(2.0, 0.0), (4.0, 0.0), (4.0, 1.0), (2.0, 1.0)]
     low = Loop(tuple(Line(p[i], p[(i + 1) % 4]) for i in range(4)))
     s = ring_solid([Section(tall), Section(low)], 1.5, name="step")
-    assert rel(kernel.volume(s.wrapped), (4.0 + 2.0) * 1.5) < 1e-12
+    assert rel(inspect.volume(s.wrapped), (4.0 + 2.0) * 1.5) < 1e-12
     with pytest.raises(CadError, match="2 solids, not one"):
         ring_solid([Section(_square()), Section(_square(5.0))], 1.0, name="apart")
 
@@ -266,12 +266,12 @@ def test_volume_of_bspline_prisms_is_exact():
     section = Section(Loop(outer), ring.holes)
     assert section.outer.counts()["BSpline"] == 4 * 40
     s = ring_solid(section, WIDTH, name="spline ring")
-    assert Counter(k for k, _, _ in kernel.face_kinds(s.wrapped))["extrusion"] == 160
-    assert rel(kernel.volume(s.wrapped), section.area() * WIDTH) < 1e-9
+    assert Counter(k for k, _, _ in inspect.face_kinds(s.wrapped))["extrusion"] == 160
+    assert rel(inspect.volume(s.wrapped), section.area() * WIDTH) < 1e-9
     for n in (6, 12, 30):
         disc = _half_disc(n)
         solid = ring_solid(disc, 2.0, name="half disc")
-        assert rel(kernel.volume(solid.wrapped), 2.0 * disc.area()) < 1e-9
+        assert rel(inspect.volume(solid.wrapped), 2.0 * disc.area()) < 1e-9
     # one closed B-spline (first pole = last pole) as the whole loop: one closed edge
     th = np.linspace(0, 2 * math.pi, 13)
     sp = make_interp_spline(th / (2 * math.pi), np.column_stack([2 * np.cos(th),
@@ -280,16 +280,16 @@ def test_volume_of_bspline_prisms_is_exact():
     c[-1] = c[0]
     blob = Section(Loop((BSpline(tuple(map(tuple, c)), tuple(map(float, sp.t)), 3),)))
     solid = ring_solid(blob, 2.0, name="blob")
-    assert [k for k, _, _ in kernel.face_kinds(solid.wrapped)] == ["extrusion", "plane",
+    assert [k for k, _, _ in inspect.face_kinds(solid.wrapped)] == ["extrusion", "plane",
                                                                     "plane"]
-    assert rel(kernel.volume(solid.wrapped), 2.0 * blob.area()) < 1e-9
+    assert rel(inspect.volume(solid.wrapped), 2.0 * blob.area()) < 1e-9
 
 
 def test_plain_gprop_is_inexact_on_multispan_bspline_extrusions():
-    """What kernel.volume avoids: ``BRepGProp.VolumeProperties_s``, by default and with an
+    """What inspect.volume avoids: ``BRepGProp.VolumeProperties_s``, by default and with an
     eps, integrates a prism face over a multi-span B-spline across its knots and misses
     the exact volume by far more than the eps asked for (if a kernel upgrade fixes this,
-    this test fails and says so; kernel.volume's Gauss-Kronrod call stays right)."""
+    this test fails and says so; inspect.volume's Gauss-Kronrod call stays right)."""
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
     disc = _half_disc(12)
@@ -300,7 +300,7 @@ def test_plain_gprop_is_inexact_on_multispan_bspline_extrusions():
         BRepGProp.VolumeProperties_s(solid.wrapped, props, *args)
         errors.append(rel(props.Mass(), 2.0 * disc.area()))
     assert min(errors) > 1e-7
-    assert rel(kernel.volume(solid.wrapped), 2.0 * disc.area()) < 1e-9
+    assert rel(inspect.volume(solid.wrapped), 2.0 * disc.area()) < 1e-9
 
 
 def test_surface_area_of_a_bspline_prism_is_exact():
@@ -313,21 +313,21 @@ def test_surface_area_of_a_bspline_prism_is_exact():
     length = sum(quad(lambda u: float(np.hypot(*d(u))), u0, u1, epsabs=1e-14,
                       epsrel=1e-14)[0] for u0, u1 in itertools.pairwise(k))
     exact = 2.0 * (length + math.dist(line.start, line.end)) + 2 * disc.area()
-    assert rel(kernel.area(ring_solid(disc, 2.0).wrapped), exact) < 1e-9
+    assert rel(inspect.area(ring_solid(disc, 2.0).wrapped), exact) < 1e-9
 
 
 def test_wave_generator_cam_is_a_valid_bspline_solid_of_the_section_volume():
-    """The cam's outline is four B-spline quarters: a real part that needs kernel.volume
+    """The cam's outline is four B-spline quarters: a real part that needs inspect.volume
     (build123d's plain ``volume``, BRepGProp's default, is off by ~3e-8 here)."""
     section = cam_outline(DESIGN, DESIGN.wave_generator.bearing_radial_thickness_mm).section
     cam = wave_generator_cam_solid(DESIGN)
     assert cam.label == "wave_generator_cam"
-    kernel.check_valid(cam.wrapped, "cam")
-    assert Counter(k for k, _, _ in kernel.face_kinds(cam.wrapped)) == {"extrusion": 4,
+    inspect.check_valid(cam.wrapped, "cam")
+    assert Counter(k for k, _, _ in inspect.face_kinds(cam.wrapped)) == {"extrusion": 4,
                                                                         "plane": 2}
-    assert rel(kernel.volume(cam.wrapped), section.area() * WIDTH) < 1e-9
+    assert rel(inspect.volume(cam.wrapped), section.area() * WIDTH) < 1e-9
     thin = wave_generator_cam_solid(DESIGN, width_mm=2.0)
-    assert rel(kernel.volume(thin.wrapped), section.area() * 2.0) < 1e-9
+    assert rel(inspect.volume(thin.wrapped), section.area() * 2.0) < 1e-9
 
 
 def test_wave_generator_cam_fits_inside_the_flexspline_bore():
@@ -339,6 +339,7 @@ def test_wave_generator_cam_fits_inside_the_flexspline_bore():
 
 # ---------------------------------------------------------------- STEP
 
+@pytest.mark.slow
 def test_step_round_trip(flex20, tmp_path):
     path = tmp_path / "flexspline.step"
     assert export_step(flex20, path, "flexspline") == path
@@ -348,12 +349,12 @@ def test_step_round_trip(flex20, tmp_path):
     assert step_product_names(path) == ["flexspline"]
     back = import_step(path)
     assert len(kernel.solids(back.wrapped)) == 1
-    kernel.check_valid(back.wrapped, "re-imported flexspline")
-    assert rel(kernel.volume(back.wrapped), VOLUME) < 1e-6
-    assert len(kernel.face_kinds(back.wrapped)) == len(kernel.face_kinds(flex20.wrapped))
+    inspect.check_valid(back.wrapped, "re-imported flexspline")
+    assert rel(inspect.volume(back.wrapped), VOLUME) < 1e-6
+    assert len(inspect.face_kinds(back.wrapped)) == len(inspect.face_kinds(flex20.wrapped))
     with_pcurves = export_step(flex20, tmp_path / "pc.step", "flexspline", write_pcurves=True)
     assert with_pcurves.stat().st_size > 2 * path.stat().st_size
-    assert rel(kernel.volume(import_step(with_pcurves).wrapped), VOLUME) < 1e-6
+    assert rel(inspect.volume(import_step(with_pcurves).wrapped), VOLUME) < 1e-6
 
 
 def test_assembly_step_names_every_part(flex20, tmp_path):
@@ -368,7 +369,7 @@ def test_assembly_step_names_every_part(flex20, tmp_path):
     found = kernel.solids(back.wrapped)
     assert len(found) == 2
     expected = sorted([VOLUME, (math.pi * r_b**2 - math.pi * 100.0) * WIDTH])
-    assert all(rel(a, b) < 1e-6 for a, b in zip(sorted(map(kernel.volume, found)), expected))
+    assert all(rel(a, b) < 1e-6 for a, b in zip(sorted(map(inspect.volume, found)), expected))
 
 
 def test_a_failed_export_leaves_nothing(tmp_path, monkeypatch, flex20):
@@ -402,8 +403,8 @@ def test_atomic_path_keeps_permissions_of_a_normal_file(tmp_path):
 
 def test_stl_is_a_closed_volume_within_the_chord_bound(flex20, tmp_path):
     trimesh = pytest.importorskip("trimesh")
-    area = kernel.area(flex20.wrapped)
-    v = kernel.volume(flex20.wrapped)
+    area = inspect.area(flex20.wrapped)
+    v = inspect.volume(flex20.wrapped)
     errors, triangles = [], []
     # fine first: the coarse export must throw the cached fine mesh away, not reuse it
     for tol in (0.002, 0.02):
@@ -447,7 +448,7 @@ def test_build123d_flexspline_in_buildpart_and_algebra_mode():
         Box(1, 1, 1)
         Box(2, 2, 2, mode=Mode.PRIVATE)
     assert len(bp.part.solids()) == 2
-    assert rel(kernel.volume(bp.part.wrapped), VOLUME + 1.0) < 1e-6
+    assert rel(inspect.volume(bp.part.wrapped), VOLUME + 1.0) < 1e-6
 
     part = Flexspline(DESIGN, n_sectors=10)
     assert isinstance(part, Flexspline) and isinstance(part, Part)
@@ -455,7 +456,7 @@ def test_build123d_flexspline_in_buildpart_and_algebra_mode():
     assert len(part.faces()) == 8 * Z1 + 4 * 10
     cut = part - Box(1, 1, 1)
     assert len(cut.solids()) == 1
-    assert rel(kernel.volume(cut.wrapped), VOLUME) < 1e-6
+    assert rel(inspect.volume(cut.wrapped), VOLUME) < 1e-6
 
 
 def test_build123d_cam_is_a_drive_part():
@@ -497,6 +498,7 @@ def test_drive_part_rotation_align_and_mode():
 
 # ---------------------------------------------------------------- CadQuery
 
+@pytest.mark.slow
 def test_importing_the_cadquery_plugin_registers_nothing():
     code = ("import cadquery as cq, hd_cad.cad.cadquery_plugin as p; "
             "assert not any(hasattr(cq.Workplane, n) for n in p.PARTS); "
@@ -515,7 +517,7 @@ def test_cadquery_functions_and_registered_method():
     assert isinstance(w, cq.Workplane)
     (solid,) = w.vals()
     assert solid.isValid()
-    assert rel(kernel.volume(solid.wrapped), VOLUME) < 1e-6
+    assert rel(inspect.volume(solid.wrapped), VOLUME) < 1e-6
     assert rel(plugin.part_workplane(w.val()).val().Volume(), VOLUME) < 1e-6
     try:
         assert plugin.register() == ["hd_flexspline", "hd_rigid_gear", "hd_wave_generator_cam"]
@@ -544,16 +546,17 @@ def test_import_hd_cad_cad_is_light():
 def test_small_gear_data_builds_too():
     gear = GearData(z_flexspline=40, z_rigid=42)
     s = ring_solid(ring_section(gear, tooth_geometry(gear, DESIGN.tooth)), 5.0)
-    assert rel(kernel.volume(s.wrapped),
+    assert rel(inspect.volume(s.wrapped),
                ring_section(gear, tooth_geometry(gear, DESIGN.tooth)).area() * 5.0) < 1e-9
 
 
+@pytest.mark.slow
 def test_rigid_gear_part_in_both_front_ends():
     """RigidGear (build123d) and rigid_gear (CadQuery) come from one builder: one valid
     solid whose volume is the rigid section's exact area times the face width."""
     from build123d import BuildPart
 
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect, kernel
     from hd_cad.cad.build123d_parts import RigidGear
     from hd_cad.cad.cadquery_plugin import rigid_gear
     from hd_cad.sections.rigid import rigid_gear_section
@@ -564,12 +567,12 @@ def test_rigid_gear_part_in_both_front_ends():
     assert len(kernel.solids(part.wrapped)) == 1
     # 202 tooth spaces: every B-spline flank piece is one extruded face
     from collections import Counter
-    kinds = Counter(k for k, _, _ in kernel.face_kinds(part.wrapped))
+    kinds = Counter(k for k, _, _ in inspect.face_kinds(part.wrapped))
     assert kinds["extrusion"] == DESIGN.gear.z_rigid * rs.items_per_space["BSpline"]
-    kernel.check_valid(part.wrapped, "rigid gear")
-    assert kernel.volume(part.wrapped) == pytest.approx(expected, rel=1e-6)
+    inspect.check_valid(part.wrapped, "rigid gear")
+    assert inspect.volume(part.wrapped) == pytest.approx(expected, rel=1e-6)
     with BuildPart() as bp:
         RigidGear(DESIGN, n_sectors=1)
-    assert kernel.volume(bp.part.wrapped) == pytest.approx(expected, rel=1e-6)
+    assert inspect.volume(bp.part.wrapped) == pytest.approx(expected, rel=1e-6)
     wp = rigid_gear(DESIGN)
-    assert kernel.volume(wp.val().wrapped) == pytest.approx(expected, rel=1e-6)
+    assert inspect.volume(wp.val().wrapped) == pytest.approx(expected, rel=1e-6)

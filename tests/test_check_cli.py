@@ -68,6 +68,36 @@ def test_coning_cup_fails_with_numbers(tmp_path, capsys):
     assert "penetration" in f.text and "teeth in contact" in f.text
 
 
+@pytest.mark.slow
+def test_save_overlaps_writes_stl_files_trimesh_reads(tmp_path, capsys):
+    """--save-overlaps on the paper design (no overlap): the overlap file holds no
+    triangles, the deformed flexspline and the rigid gear near the worst tooth are closed
+    meshes that trimesh reads back."""
+    import trimesh
+
+    d = Design()
+    design = _write(tmp_path, replace(d, check=replace(d.check, angles=2, angles_3d=1,
+                                                       sections=1)))
+    out = tmp_path / "out"
+    assert main(["check", str(design), "--save-overlaps", "--out", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert "overlap_worst.stl, flexspline_worst.stl, rigid_gear_worst.stl" in said
+    overlap = trimesh.load(out / "overlap_worst.stl", force="mesh")
+    assert len(overlap.faces) == 0
+    for name in ("flexspline_worst.stl", "rigid_gear_worst.stl"):
+        tm = trimesh.load(out / name, force="mesh")
+        assert tm.is_watertight and tm.volume > 0 and 100 < len(tm.faces) < 10_000, name
+    assert main(["check", str(design), "--save-overlaps", "--angles-3d", "0", "--out",
+                 str(tmp_path / "o2")]) == 2
+    assert "--save-overlaps needs 3D angles" in capsys.readouterr().err
+
+
+def test_save_overlaps_is_in_the_help(capsys):
+    assert main(["check", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--save-overlaps" in text and "overlap_worst.stl" in text
+
+
 def test_check_table_in_the_design_file(tmp_path):
     d = Design()
     d = replace(d, check=replace(d.check, angles=6, angles_3d=0, sections=2))
@@ -120,6 +150,7 @@ def _ci_script():
     return Path(__file__).resolve().parents[1] / "examples" / "ci" / "check.sh"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind, rc", [("ring", 0), ("cup", 1)])
 def test_ci_shell_script_gates_on_interference(tmp_path, kind, rc):
     import os
@@ -162,6 +193,7 @@ def built_parts(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_parts_of_the_design_pass_in_3d(tmp_path, built_parts):
     d = Design()
     design = _write(tmp_path, replace(d, check=replace(d.check, angles=6, angles_3d=3)))
@@ -178,6 +210,7 @@ def test_parts_of_the_design_pass_in_3d(tmp_path, built_parts):
     assert data["mesh"]["rigid_gear_triangles"] > 10_000
 
 
+@pytest.mark.slow
 def test_machined_files_that_do_not_match_the_design_fail(tmp_path, built_parts, capsys):
     """The design says k = 1.05 (its own rigid gear would fit: 2D passes), but the rigid
     gear in the folder was made for k = 1: refused by its parts.json, and checked on

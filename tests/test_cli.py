@@ -83,6 +83,7 @@ def test_sensitivity_outputs(tmp_path, small_design_file):
     assert (out / "tolerance_table.csv").exists() and (out / "sensitivity.png").exists()
 
 
+@pytest.mark.slow
 def test_run_writes_report(tmp_path, small_design_file):
     out = tmp_path / "run"
     assert main(["run", str(small_design_file), "--out", str(out), "--no-progress"]) == 0

@@ -48,8 +48,9 @@ def test_volumes_equal_section_area_times_width(built):
     assert summary["parts"]["rigid_gear"]["worst_flank_deviation_mm"] <= 1e-3
 
 
+@pytest.mark.slow
 def test_step_reads_back_as_one_solid_of_the_same_volume(built):
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect, kernel
     from hd_cad.cad.export import import_step, step_product_names
 
     summary = json.loads((built / "build.json").read_text())
@@ -57,7 +58,7 @@ def test_step_reads_back_as_one_solid_of_the_same_volume(built):
         shape = import_step(built / f"{name}.step")
         solids = kernel.solids(shape.wrapped)
         assert len(solids) == 1, name
-        assert kernel.volume(solids[0]) == pytest.approx(summary["parts"][name]["volume_mm3"],
+        assert inspect.volume(solids[0]) == pytest.approx(summary["parts"][name]["volume_mm3"],
                                                          rel=1e-6)
         assert name in step_product_names(built / f"{name}.step")
 

@@ -1,4 +1,4 @@
-"""The conjugate solver at the paper's point (model.md section 4), checked against
+"""The conjugate solver at the paper's point (docs/model.md section 4), checked against
 independent computations: a denser independent root scan, the finite-difference meshing
 function, and a brute-force swept region (shapely union of the placed tooth outlines).
 """

@@ -142,11 +142,11 @@ def cup():
 
 
 def test_cup_is_one_valid_solid_of_the_analytic_volume(cup):
-    from hd_cad.cad import kernel
-    kernel.check_valid(cup.wrapped, "cup flexspline")
+    from hd_cad.cad import inspect, kernel
+    inspect.check_valid(cup.wrapped, "cup flexspline")
     assert len(kernel.solids(cup.wrapped)) == 1
     assert cup.label == "flexspline"
-    assert rel(kernel.volume(cup.wrapped), TOTAL) < 1e-6
+    assert rel(inspect.volume(cup.wrapped), TOTAL) < 1e-6
     c = cup_dimensions(DESIGN)
     bb = cup.bounding_box()
     r_tip = math.hypot(float(GEOM.x_A), GEAR.neutral_radius_mm + float(GEOM.y_tip))
@@ -156,9 +156,9 @@ def test_cup_is_one_valid_solid_of_the_analytic_volume(cup):
 
 
 def test_cup_keeps_the_teeth_and_has_its_bolt_holes(cup):
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect
     n_sectors = DESIGN.flexspline.sector_count(Z1)
-    kinds = kernel.face_kinds(cup.wrapped)
+    kinds = inspect.face_kinds(cup.wrapped)
     cyl = Counter(round(r, 9) for k, r, _ in kinds if k == "cylinder")
     planes = Counter(round(abs(nz), 9) for k, _, nz in kinds if k == "plane")
     c = cup_dimensions(DESIGN)
@@ -179,16 +179,16 @@ def test_cup_keeps_the_teeth_and_has_its_bolt_holes(cup):
 
 def test_cup_without_bolt_holes():
     pytest.importorskip("build123d")
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect
     from hd_cad.cad.parts import flexspline_solid
     plain = cup_with(bolt_holes=0, n_sectors=10)
     solid = flexspline_solid(plain)
-    kernel.check_valid(solid.wrapped, "plain cup")
+    inspect.check_valid(solid.wrapped, "plain cup")
     c = cup_dimensions(plain)
     holes = 8 * math.pi * c.r_bolt_hole**2 * SPEC.hub_thickness_mm
     assert cup_volume_mm3(plain) == pytest.approx(cup_volume_mm3(DESIGN) + holes, rel=1e-13)
-    assert rel(kernel.volume(solid.wrapped), RING_VOLUME + cup_volume_mm3(plain)) < 1e-6
-    cyl = Counter(round(r, 9) for k, r, _ in kernel.face_kinds(solid.wrapped)
+    assert rel(inspect.volume(solid.wrapped), RING_VOLUME + cup_volume_mm3(plain)) < 1e-6
+    cyl = Counter(round(r, 9) for k, r, _ in inspect.face_kinds(solid.wrapped)
                   if k == "cylinder")
     assert cyl[round(c.r_bolt_hole, 9)] == 0
     assert cyl[round(c.r_bore, 9)] == 10 + 1                     # n_sectors from the design
@@ -196,21 +196,22 @@ def test_cup_without_bolt_holes():
 
 def test_ring_kind_is_unchanged_and_sectors_come_from_the_design():
     pytest.importorskip("build123d")
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect
     from hd_cad.cad.parts import flexspline_solid
     ring = Design()
     assert ring.flexspline.kind == "ring"
     solid = flexspline_solid(ring)
-    assert rel(kernel.volume(solid.wrapped), RING_VOLUME) < 1e-6
+    assert rel(inspect.volume(solid.wrapped), RING_VOLUME) < 1e-6
     bb = solid.bounding_box()
     assert (bb.min.Z, bb.max.Z) == pytest.approx((0.0, WIDTH), abs=1e-9)
-    assert len(kernel.face_kinds(solid.wrapped)) == 8 * Z1 + 20 + 20 + 2 * 20
+    assert len(inspect.face_kinds(solid.wrapped)) == 8 * Z1 + 20 + 20 + 2 * 20
     ten = flexspline_solid(replace(ring, flexspline=replace(ring.flexspline, n_sectors=10)))
-    assert len(kernel.face_kinds(ten.wrapped)) == 8 * Z1 + 10 + 10 + 2 * 10
+    assert len(inspect.face_kinds(ten.wrapped)) == 8 * Z1 + 10 + 10 + 2 * 10
 
 
+@pytest.mark.slow
 def test_cup_step_round_trip(cup, tmp_path):
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect, kernel
     from hd_cad.cad.export import export_step, import_step, step_product_names
     path = tmp_path / "flexspline.step"
     t0 = time.perf_counter()
@@ -221,9 +222,9 @@ def test_cup_step_round_trip(cup, tmp_path):
     print(f"cup STEP written in {t1 - t0:.2f} s, re-imported in {t2 - t1:.2f} s")
     assert step_product_names(path) == ["flexspline"]
     assert len(kernel.solids(back.wrapped)) == 1
-    kernel.check_valid(back.wrapped, "re-imported cup flexspline")
-    assert rel(kernel.volume(back.wrapped), TOTAL) < 1e-6
-    assert len(kernel.face_kinds(back.wrapped)) == len(kernel.face_kinds(cup.wrapped))
+    inspect.check_valid(back.wrapped, "re-imported cup flexspline")
+    assert rel(inspect.volume(back.wrapped), TOTAL) < 1e-6
+    assert len(inspect.face_kinds(back.wrapped)) == len(inspect.face_kinds(cup.wrapped))
 
 
 # ---------------------------------------------------------------- hd-cad build

@@ -229,19 +229,19 @@ def test_cli_metrics_failure_exits_2_and_writes_nothing(tmp_path, monkeypatch, c
 
 def test_build_skips_the_macro_when_the_metrics_fail(tmp_path, monkeypatch, design):
     """``hd-cad build`` still writes its parts; the macro is left out with a log line."""
-    import argparse
-
-    from hd_cad.cli import build_cmd
-    from hd_cad.cli.output import staged_output
+    from hd_cad.cad import build
     from hd_cad.errors import ConjugateError
+    from hd_cad.io.staging import staged_output
+    from hd_cad.model import metrics
 
     def fail(*args, **kwargs):
         raise ConjugateError("no common domain")
-    monkeypatch.setattr(api, "metrics", fail)
+    monkeypatch.setattr(metrics, "design_metrics", fail)
     said = []
-    args = argparse.Namespace(out=str(tmp_path / "o"), design=DESIGN)
+    result = build.BuildResult(design=design, parts={})
     with staged_output(tmp_path / "o") as stage:
-        assert build_cmd._write_freecad_macro(args, stage, design, None, said.append) is None
+        assert build._write_freecad_macro(stage, result, str(tmp_path / "o"), DESIGN,
+                                          said.append) is None
     assert said and "FreeCAD macro not written: no common domain" in said[0]
     assert not (tmp_path / "o").exists()
 
@@ -319,6 +319,7 @@ def drive(tmp_path_factory):
     return folder, run, json.loads(line[len("HD_CAD_JSON:"):])
 
 
+@pytest.mark.slow
 def test_freecad_macro_saves_the_document_and_says_what_it_did(drive):
     folder, run, _ = drive
     assert (folder / fm.FCSTD_NAME).is_file()
@@ -327,6 +328,7 @@ def test_freecad_macro_saves_the_document_and_says_what_it_did(drive):
     assert f"saved {folder / fm.FCSTD_NAME}" in run.stdout
 
 
+@pytest.mark.slow
 def test_freecad_document_has_the_three_parts_and_the_sheet(drive):
     _, _, found = drive
     objects = found["objects"]
@@ -374,10 +376,11 @@ def _fcstd_shapes(path: Path) -> dict:
     return shapes
 
 
+@pytest.mark.slow
 def test_freecad_volumes_equal_the_step_files(drive):
     """FreeCAD's Shape.Volume equals the same integration (OCP) on the STEP file, and the
     shape saved in the .FCStd has the STEP's exact (Gauss-Kronrod) volume and build.json's."""
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect
     from hd_cad.cad.export import import_step
 
     folder, _, found = drive
@@ -388,16 +391,17 @@ def test_freecad_volumes_equal_the_step_files(drive):
         step = import_step(folder / f"{part}.step").wrapped
         assert found["objects"][name]["volume"] == pytest.approx(_plain_volume(step),
                                                                  rel=1e-12), name
-        exact = kernel.volume(step)
-        assert kernel.volume(saved[name]) == pytest.approx(exact, rel=1e-12), name
+        exact = inspect.volume(step)
+        assert inspect.volume(saved[name]) == pytest.approx(exact, rel=1e-12), name
         assert exact == pytest.approx(summary["parts"][part]["volume_mm3"], rel=1e-9), name
 
 
+@pytest.mark.slow
 def test_freecad_parts_sit_as_in_the_assembly(drive):
     """Identity placements, and each object's box is its solid's box in assembly.step."""
     from build123d import Solid
 
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect, kernel
     from hd_cad.cad.export import import_step
 
     folder, _, found = drive
@@ -407,11 +411,12 @@ def test_freecad_parts_sit_as_in_the_assembly(drive):
         o = found["objects"][name]
         assert o["placement"] == [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]], name
         # the assembly's member of this part: the one of the same volume
-        member = min(members, key=lambda s: abs(kernel.volume(s.wrapped) - o["volume"]))
+        member = min(members, key=lambda s: abs(inspect.volume(s.wrapped) - o["volume"]))
         box = member.bounding_box()
         assert o["bbox"] == pytest.approx([*box.min, *box.max], abs=1e-6), name
 
 
+@pytest.mark.slow
 def test_freecad_spreadsheet_holds_the_design(drive, design, metrics):
     _, _, found = drive
     sheet = found["sheet"]
@@ -430,6 +435,7 @@ def test_freecad_spreadsheet_holds_the_design(drive, design, metrics):
             assert cell["unit"] == unit, alias
 
 
+@pytest.mark.slow
 def test_freecad_macro_missing_step_names_it_and_saves_nothing(drive, tmp_path):
     folder, _, _ = drive
     for name in (fm.MACRO_NAME, "flexspline.step", "wave_generator.step"):
@@ -441,6 +447,7 @@ def test_freecad_macro_missing_step_names_it_and_saves_nothing(drive, tmp_path):
     assert not (tmp_path / fm.FCSTD_NAME).exists()
 
 
+@pytest.mark.slow
 def test_freecad_macro_step_dir_from_the_environment(drive, tmp_path):
     folder, _, _ = drive
     (tmp_path / "empty").mkdir()
@@ -484,6 +491,7 @@ os._exit(0)
 '''
 
 
+@pytest.mark.slow
 def test_freecad_gui_colours_the_parts_and_does_not_exit(drive, tmp_path):
     """In the GUI (under a virtual X server) the view objects get the colours, and a
     missing file does not end FreeCAD: optional, skipped without ``xvfb-run``."""

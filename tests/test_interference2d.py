@@ -201,6 +201,7 @@ def _flagged(r, threshold):
     return r.penetration_mm > threshold
 
 
+@pytest.mark.slow
 def test_thicker_tooth_against_zero_backlash_is_caught(paper, zero_backlash):
     d, _ = paper
     d0, rs0 = zero_backlash
@@ -215,6 +216,7 @@ def test_thicker_tooth_against_zero_backlash_is_caught(paper, zero_backlash):
                                                          rel=0.02)
 
 
+@pytest.mark.slow
 def test_coning_cup_without_modification_is_caught_at_its_ends(paper):
     """Cup: k grows with the distance from the diaphragm, the design's k at the middle; the
     rigid gear is made for that k, so the front and back sections interfere, the middle

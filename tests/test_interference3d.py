@@ -1,5 +1,6 @@
 """The 3D mesh engine: tessellation, the deformed mesh's volume, the paper design's
-clearance and the agreement with the 2D engine (hd_cad.check.engine3d, hd_cad.cad.mesh).
+clearance and the agreement with the 2D engine (hd_cad.check.engine3d, .mesh, .deform3d,
+hd_cad.cad.mesh).
 
 Meshes at the design's mesh tolerance (0.01 mm). The measured figures quoted in the
 comments are from this machine and this code; the bounds are stated with their reasons.
@@ -14,7 +15,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from hd_cad.cad import kernel
+from hd_cad.cad import inspect
 from hd_cad.cad.export import export_step
 from hd_cad.cad.mesh import (
     chord_volume_bound_mm3,
@@ -28,17 +29,9 @@ from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid
 from hd_cad.io.design_file import load_default_design
 from hd_cad.check.deformation import deform_xyz
 from hd_cad.check.engine2d import check_2d, wave_angles_rad
-from hd_cad.check.engine3d import (
-    Mesh,
-    MeshInputError,
-    check_3d,
-    deform_vertices,
-    deformed_mesh,
-    prepare_flexspline,
-    slab_widths_mm,
-    split_at_z_levels,
-    split_by_plane,
-)
+from hd_cad.check.deform3d import deform_vertices, deformed_mesh
+from hd_cad.check.engine3d import check_3d, prepare_flexspline, slab_widths_mm
+from hd_cad.check.mesh import Mesh, MeshInputError, split_at_z_levels, split_by_plane
 from hd_cad.sections.rigid import rigid_gear_section
 
 TOL = 0.01          # mm, the design's mesh tolerance
@@ -82,8 +75,8 @@ def test_tessellation_is_watertight_and_holds_the_volume(paper, part):
     # area times the tolerance. Measured at 0.01 mm: flexspline +15.2 mm^3 (bound 136),
     # rigid gear -10.1 mm^3 (bound 190): the chords cut convex faces and fill concave
     # ones, which mostly cancel.
-    exact = kernel.volume(solid)
-    bound = chord_volume_bound_mm3(kernel.area(solid), TOL)
+    exact = inspect.volume(solid)
+    bound = chord_volume_bound_mm3(inspect.area(solid), TOL)
     assert abs(signed_volume_mm3(mesh.vertices, mesh.faces) - exact) <= bound
     assert abs(signed_volume_mm3(mesh.vertices, mesh.faces) - exact) <= 0.25 * bound
 
@@ -251,6 +244,7 @@ def test_2d_and_3d_agree_for_a_rigid_gear_made_for_k_1_meshed_at_k_1_05(paper):
     assert np.all(c3.section_depth_rigid_mm <= pen + 1e-4)
 
 
+@pytest.mark.slow
 def test_2d_and_3d_agree_for_a_zero_backlash_rigid_gear_and_a_thicker_tooth():
     base = _with(load_default_design(), gear__face_width_mm=3.0, rigid_gear__backlash_mm=0.0)
     rs0 = rigid_gear_section(base)
@@ -269,6 +263,7 @@ def test_2d_and_3d_agree_for_a_zero_backlash_rigid_gear_and_a_thicker_tooth():
     assert np.all(np.abs(c3.section_depth_rigid_mm - pen) < TOL)
 
 
+@pytest.mark.slow
 def test_coning_cup_overlaps_where_the_2d_sections_say(paper):
     d = paper["design"]
     cup = _with(d, flexspline__kind="cup")

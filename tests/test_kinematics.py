@@ -1,4 +1,4 @@
-"""Placing the tooth in the rigid-gear frame and the meshing function (model.md sections 3-4),
+"""Placing the tooth in the rigid-gear frame and the meshing function (docs/model.md sections 3-4),
 checked against the paper's matrix written out here and against finite differences of
 `to_frame2` in s (flank sampled with sample_segment at s +- h) and in phi.
 """

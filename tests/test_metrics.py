@@ -1,4 +1,4 @@
-"""The paper's T and the polynomial-free metrics (model.md section 5) on synthetic branches
+"""The paper's T and the polynomial-free metrics (docs/model.md section 5) on synthetic branches
 whose answers are known in closed form or by an independent computation (shapely for
 point-to-polyline distances, numpy.polyfit for a fit that is not exact).
 """

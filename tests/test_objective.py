@@ -69,7 +69,8 @@ def test_paper_point_equals_accurate_T(fast, paper_design, accurate_paper):
     ev = fast.evaluate(X_PAPER[None, :])
     m = _assert_close_to_accurate(DESIGN, ev, accurate_paper)
     assert ev.objective[0] == ev.T[0]
-    assert 0.04 < m.T < 0.055          # this model's T at the paper's point (~0.047 mm)
+    from golden import GOLDEN          # this model's T at the paper's point (~0.047 mm)
+    assert m.T == pytest.approx(GOLDEN["paper_point"]["T_mm"], rel=1e-9, abs=0)
     # The packaged design file is the same design: same objective.
     assert FastObjective(paper_design)(X_PAPER) == fast(X_PAPER)
 

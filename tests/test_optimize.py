@@ -233,6 +233,7 @@ def test_dask_worker_processes_same_as_serial(serial):
     _same(r, serial["ga"])
 
 
+@pytest.mark.slow
 def test_unreachable_dask_scheduler_raises_hdcad_error():
     pytest.importorskip("distributed")
     t0 = time.perf_counter()

@@ -152,6 +152,7 @@ def test_parts_of_another_design_are_refused_before_2d(tmp_path, parts, capsys, 
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_foreign_parts_are_checked_on_purpose(tmp_path, parts, capsys):
     design = replace(BASE, wave_generator=replace(BASE.wave_generator, type="elliptical"))
     out = tmp_path / "out"
@@ -209,7 +210,7 @@ def test_a_step_file_changed_after_the_build_is_refused(tmp_path, parts, capsys,
 
 
 def test_parts_without_a_sidecar_are_refused_unless_foreign(tmp_path, parts, capsys, no_2d):
-    from hd_cad.cli.check_cmd import verify_parts
+    from hd_cad.check.run import verify_parts
     folder = _copy(parts, tmp_path / "parts", ("flexspline.step", "rigid_gear.step"))
     rc, seconds = _check(_write(tmp_path, BASE), folder, tmp_path / "out")
     err = capsys.readouterr().err

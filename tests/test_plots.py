@@ -32,7 +32,7 @@ PAPER_TABLE = {"rho_a_mm": (0.71, -0.01, 0.01), "rho_f_mm": (0.80, -0.01, 0.01),
 
 DESIGNS = Path(__file__).resolve().parents[1] / "templates" / "designs"
 
-#: This model's GA optimum (README, "The GA optimum"): far from the paper's point, with the
+#: This model's GA optimum (docs/results.md, "The GA optimum"): far from the paper's point, with the
 #: tangent BC only h_l1 + h_l2 = 0.017 mm tall.
 GA_OPTIMUM = ToothVariables(rho_a_mm=0.8698, rho_f_mm=0.7329, gamma_deg=8.639, h_l1_mm=1.9e-5,
                             h_l2_mm=0.01746, K=1.3)
@@ -395,7 +395,7 @@ def test_plot_sensitivity_draws_the_paper_tolerance_in_every_panel(request, whic
 
 def test_plots_leave_pyplot_alone():
     code = ("import sys\n"
-            "from hd_cad import api, plots\n"
+            "from hd_cad import api\nfrom hd_cad.report import plots\n"
             "d = api.Design()\n"
             "plots.plot_profile(api.profile(d), d)\n"
             "assert 'matplotlib.pyplot' not in sys.modules\n")

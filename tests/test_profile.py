@@ -1,4 +1,4 @@
-"""The DCA flexspline tooth in frame 1 (model.md sections 1-2), checked against independent
+"""The DCA flexspline tooth in frame 1 (docs/model.md sections 1-2), checked against independent
 computations: landmarks recomputed from the gear data and the six variables, finite
 differences of the sampled flank, chord sums, shapely point-in-polygon and distances.
 """
@@ -35,7 +35,7 @@ teeth = pytest.mark.parametrize("tooth", ALL_TEETH, ids=tooth_id)
 
 
 def expected_x_p(tooth: ToothVariables) -> float:
-    """Half tooth thickness on the pitch line from the definition of K (model.md 2)."""
+    """Half tooth thickness on the pitch line from the definition of K (docs/model.md section 2)."""
     if tooth.K_definition == "slot/tooth":      # K = slot / tooth, slot + tooth = pi m
         return math.pi * M / (1.0 + tooth.K) / 2.0
     return math.pi * M * tooth.K / (1.0 + tooth.K) / 2.0
@@ -272,7 +272,7 @@ def test_every_violation_key_is_triggered_by_some_case():
                                  t.h_l2_mm, t.K, t.K_definition)) for t in bad]
     for key in violations(tooth_geometry(GEAR, PAPER_TOOTH)):
         assert any(not (np.isfinite(m[key]) and m[key] > 0) for m in margins), key
-    # And the documented conditions (model.md 2) are all there.
+    # And the documented conditions (docs/model.md section 2) are all there.
     assert {c[2] for c in NOT_A_TOOTH_CASES} <= set(margins[0])
 
 

@@ -190,6 +190,7 @@ def test_a_check_that_would_not_fit_in_memory_is_refused_before_it_starts(monkey
     assert time.perf_counter() - t0 < 1.0
 
 
+@pytest.mark.slow
 def test_the_memory_estimate_bounds_the_measured_peak():
     """The estimate against a measured run (tracemalloc counts numpy's buffers)."""
     import tracemalloc
@@ -300,13 +301,14 @@ def _small_run_design(tmp_path) -> Path:
     return _write(tmp_path, design_to_toml(d))
 
 
+@pytest.mark.slow
 def test_run_keeps_the_steps_that_finished(tmp_path, monkeypatch, capsys):
-    from hd_cad.cli import build_cmd
+    from hd_cad.cad import build
     from hd_cad.errors import DesignError
 
     def fail(*args, **kwargs):
         raise DesignError("flexspline.n_sectors = 7: something the build refuses")
-    monkeypatch.setattr(build_cmd, "run", fail)
+    monkeypatch.setattr(build, "build", fail)
     path = _small_run_design(tmp_path)
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out), "--no-progress"]) == EXIT_BAD_INPUT
@@ -323,12 +325,13 @@ def test_run_keeps_the_steps_that_finished(tmp_path, monkeypatch, capsys):
     assert not (out / "report.md").exists()
 
 
+@pytest.mark.slow
 def test_run_interrupted_keeps_nothing(tmp_path, monkeypatch):
-    from hd_cad.cli import build_cmd
+    from hd_cad.cad import build
 
     def interrupt(*args, **kwargs):
         raise KeyboardInterrupt
-    monkeypatch.setattr(build_cmd, "run", interrupt)
+    monkeypatch.setattr(build, "build", interrupt)
     path = _small_run_design(tmp_path)
     out = tmp_path / "out"
     assert main(["run", str(path), "--out", str(out), "--no-progress"]) == 130

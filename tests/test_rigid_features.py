@@ -22,15 +22,14 @@ from hd_cad.io.design_file import default_design_path, load_default_design
 from hd_cad.model.conjugate import solve
 from hd_cad.errors import HdCadError
 from hd_cad.sections.primitives import Circle, Loop
-from hd_cad.sections.rigid import (
+from hd_cad.sections.rigid import RigidGearSpec, rigid_gear_section
+from hd_cad.sections.rigid_blank import (
     MIN_WALL_MM,
-    RigidGearSpec,
     chamfer_volume_mm3,
     outer_radius_mm,
-    rigid_gear_section,
     root_radius_mm,
-    sector_sections,
 )
+from hd_cad.sections.rigid_sectors import sector_sections
 
 from test_biarc import param_fn
 
@@ -200,7 +199,7 @@ def test_chamfer_volume_without_the_kernel(rs, plain):
     assert plain.chamfer_volume_mm3 == 0.0
     assert root_radius_mm(DESIGN) == rs.root_radius_mm      # no solve, the same circle
     assert outer_radius_mm(DESIGN) == rs.outer_radius_mm == 56.0
-    from hd_cad.cli.build_cmd import expected_volume_mm3
+    from hd_cad.sections.volumes import expected_volume_mm3
     area = rs.section.area()
     assert expected_volume_mm3(DESIGN, "rigid_gear", area) == pytest.approx(
         area * WIDTH - pappus(0.3, 56.0), rel=1e-14)
@@ -231,12 +230,12 @@ def _surfaces(shape):
 
 
 def test_default_solid_is_one_valid_solid_of_the_exact_volume(rs, solids):
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect, kernel
     solid = solids["default"]
-    kernel.check_valid(solid.wrapped, "rigid gear")
+    inspect.check_valid(solid.wrapped, "rigid gear")
     assert len(kernel.solids(solid.wrapped)) == 1 and solid.label == "rigid_gear"
     expected = rs.section.area() * WIDTH - pappus(0.3, rs.outer_radius_mm)
-    assert rel(kernel.volume(solid.wrapped), expected) < 1e-6
+    assert rel(inspect.volume(solid.wrapped), expected) < 1e-6
     bb = solid.bounding_box()
     assert bb.max.X == pytest.approx(56.0, abs=1e-6) and bb.max.Z == pytest.approx(WIDTH)
 
@@ -259,7 +258,7 @@ def test_the_holes_are_cylinders_through_the_solid(rs, solids):
 def test_the_chamfer_adds_one_cone_per_sector_and_end_and_keeps_the_end_faces(sol, solids):
     from OCP.GeomAbs import GeomAbs_SurfaceType
 
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect
     from hd_cad.cad.parts import ring_solid
     with_c = solids["default"].wrapped
     cones = [s.Cone() for s in _surfaces(with_c)
@@ -270,45 +269,47 @@ def test_the_chamfer_adds_one_cone_per_sector_and_end_and_keeps_the_end_faces(so
     rs = rigid_gear_section(DESIGN, replace(SPEC, chamfer_mm=0.0, outer_diameter_mm=112.0),
                             points=sol)
     bare = ring_solid(sector_sections(rs, 20), WIDTH, name="bare").wrapped
-    ends = [Counter(round(abs(nz), 9) for k, _, nz in kernel.face_kinds(s) if k == "plane")[1.0]
+    ends = [Counter(round(abs(nz), 9) for k, _, nz in inspect.face_kinds(s) if k == "plane")[1.0]
             for s in (bare, with_c)]
     assert ends == [2 * 20, 2 * 20]
-    assert len(kernel.face_kinds(with_c)) == len(kernel.face_kinds(bare)) + 40
-    v_bare, v_c = kernel.volume(bare), kernel.volume(with_c)
+    assert len(inspect.face_kinds(with_c)) == len(inspect.face_kinds(bare)) + 40
+    v_bare, v_c = inspect.volume(bare), inspect.volume(with_c)
     assert rel(v_bare, rs.section.area() * WIDTH) < 1e-9
     assert rel(v_bare - v_c, pappus(0.3, 56.0)) < 1e-6
 
 
+@pytest.mark.slow
 def test_one_sector_solid_with_holes_and_chamfer(rs):
     pytest.importorskip("build123d")
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect
     from hd_cad.cad.parts import rigid_gear_solid
     one = rigid_gear_solid(DESIGN, section=rs, n_sectors=1)
-    kernel.check_valid(one.wrapped, "rigid gear, one sector")
+    inspect.check_valid(one.wrapped, "rigid gear, one sector")
     expected = rs.section.area() * WIDTH - rs.chamfer_volume_mm3
-    assert rel(kernel.volume(one.wrapped), expected) < 1e-6
+    assert rel(inspect.volume(one.wrapped), expected) < 1e-6
 
 
 def test_no_holes_no_chamfer_is_the_previous_solid(plain, solids):
     """Chamfer 0 and 0 holes: the ring of the outer diameter m (z2 + 10) with the toothed
     loop as its only hole, as before the features (1696 faces: 20 sectors)."""
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect
     solid = solids["plain"].wrapped
-    kernel.check_valid(solid, "plain rigid gear")
-    assert rel(kernel.volume(solid), plain.section.area() * WIDTH) < 1e-9
-    assert len(kernel.face_kinds(solid)) == 1696
+    inspect.check_valid(solid, "plain rigid gear")
+    assert rel(inspect.volume(solid), plain.section.area() * WIDTH) < 1e-9
+    assert len(inspect.face_kinds(solid)) == 1696
     # the holes and the larger outside change the volume by exactly their areas
     default = solids["default"].wrapped
     r_h = SPEC.mounting_hole_diameter_mm / 2
     delta = (math.pi * (56.0**2 - 53.0**2) - 12 * math.pi * r_h**2) * WIDTH - pappus(0.3, 56.0)
-    assert rel(kernel.volume(default) - kernel.volume(solid), delta) < 1e-6
+    assert rel(inspect.volume(default) - inspect.volume(solid), delta) < 1e-6
 
 
 # --------------------------------------------------------------------------- hd-cad build
 
+@pytest.mark.slow
 def test_build_keeps_the_rigid_gear_volume_exact(tmp_path):
     pytest.importorskip("build123d")
-    from hd_cad.cad import kernel
+    from hd_cad.cad import inspect, kernel
     from hd_cad.cad.export import import_step
     from hd_cad.cli.main import main
     out = tmp_path / "parts"
@@ -319,5 +320,5 @@ def test_build_keeps_the_rigid_gear_volume_exact(tmp_path):
     assert info["outer_radius_mm"] == 56.0
     back = kernel.solids(import_step(out / "rigid_gear.step").wrapped)
     assert len(back) == 1
-    assert rel(kernel.volume(back[0]), info["volume_mm3"]) < 1e-6
-    assert len(kernel.face_kinds(back[0])) == 1696 + 12 + 40      # + holes and cones
+    assert rel(inspect.volume(back[0]), info["volume_mm3"]) < 1e-6
+    assert len(inspect.face_kinds(back[0])) == 1696 + 12 + 40      # + holes and cones

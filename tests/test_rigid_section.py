@@ -23,8 +23,9 @@ from hd_cad.errors import HdCadError
 from hd_cad.sections.primitives import Arc, Line
 from hd_cad.model.kinematics import poses, to_frame2
 from hd_cad.model.profile import outline, tooth_geometry
-from hd_cad.sections.rigid import (CONJUGATE, TIP_PATH, RigidGearSpec, flank_tangent_defects,
-                                  rigid_gear_section, sector_sections)
+from hd_cad.sections.rigid import RigidGearSpec, flank_tangent_defects, rigid_gear_section
+from hd_cad.sections.rigid_flank import CONJUGATE, TIP_PATH
+from hd_cad.sections.rigid_sectors import sector_sections
 from hd_cad.model.wave import make_wave_generator
 
 from test_biarc import distances, param_fn

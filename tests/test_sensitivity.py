@@ -167,7 +167,8 @@ def test_raised_threshold_widens_the_ranges(low):
 
 def test_paper_point_has_empty_ranges(paper):
     assert paper.T_center > paper.threshold_T_mm == 0.01
-    assert 0.04 < paper.T_center < 0.055                      # ~0.047 mm in this model
+    from golden import GOLDEN                                 # ~0.047 mm in this model
+    assert paper.T_center == pytest.approx(GOLDEN["paper_point"]["T_fast_mm"], rel=1e-9, abs=0)
     for w in paper.sweeps:
         assert w.lower is None and w.upper is None, w.name
         assert not w.lower_open and not w.upper_open
@@ -182,7 +183,7 @@ def test_center_argument_equals_design_tooth(low):
                (b.name, b.center, b.values, b.lower, b.upper, b.lower_open, b.upper_open)
 
 
-# Suggested ranges for T < 0.01 mm, the paper's second table (dca_harmonic_drive_ga.txt).
+# Suggested ranges for T < 0.01 mm, the paper's second table (docs/model.md, Reference).
 PAPER_TABLE = {
     "gamma_deg": (10.44 - 0.01, 10.44 + 0.01),
     "h_l1_mm": (0.0100 - 0.0002, 0.0100 + 0.0002),

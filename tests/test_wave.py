@@ -1,4 +1,4 @@
-"""Wave generators (model.md section 3) against independent numerical computations:
+"""Wave generators (docs/model.md section 3) against independent numerical computations:
 central finite differences of every returned quantity, a quadrature of the ellipse's
 perimeter, chord sums along the deformed neutral line, and the normal of the numerically
 differentiated curve.

@@ -10,7 +10,8 @@ and the names below are loaded on first use::
     export_step(solid, "out/flexspline.step", "flexspline")
 
 Submodules: :mod:`~hd_cad.cad.kernel` (geometry2d -> edges, wires, faces, prisms; glue,
-check, volume), :mod:`~hd_cad.cad.parts` (the parts), :mod:`~hd_cad.cad.export` (files),
+chamfer), :mod:`~hd_cad.cad.inspect` (check, volume, area, face kinds),
+:mod:`~hd_cad.cad.parts` (the parts), :mod:`~hd_cad.cad.export` (files),
 :mod:`~hd_cad.cad.mesh` (closed triangle meshes for the 3D interference check),
 :mod:`~hd_cad.cad.build123d_parts` (``BasePartObject`` classes) and
 :mod:`~hd_cad.cad.cadquery_plugin` (``cq.Workplane`` functions, opt-in registration).
@@ -23,8 +24,8 @@ from typing import Any
 
 _LAZY = {
     "CadError": "kernel",
-    "check_valid": "kernel",
-    "volume": "kernel",
+    "check_valid": "inspect",
+    "volume": "inspect",
     "glue": "kernel",
     "ring_solid": "parts",
     "flexspline_solid": "parts",

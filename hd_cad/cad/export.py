@@ -134,8 +134,8 @@ def export_step(shape: Any, path: str | os.PathLike[str], name: str, *,
     Args:
         write_pcurves: also write each edge's parameter-space curves on its faces. Off by
             default: readers rebuild them (for these planes, cylinders and extrusions
-            they are exact lines), and the flexspline's file is then 2.5 x smaller
-            (2.6 MB), written 1.6 x and read 1.2 x faster.
+            they are exact lines), and the files are then smaller and faster to write
+            and read (``benchmarks/bench_cad.py`` measures it).
         description: lines for the header's FILE_DESCRIPTION instead of OpenCascade's
             ``'Open CASCADE Model'`` (``hd-cad build`` writes what the part was built
             from: the design's SHA-256, see :mod:`hd_cad.io.provenance`).

@@ -14,13 +14,12 @@ construction and a gap in the loop is reported before the kernel sees it.
   :class:`~hd_cad.sections.primitives.Section` -> planar face in z = 0 (outer wire counter-clockwise,
   holes clockwise), face -> prism along +Z;
 * sectors of a ring -> one solid: :func:`faces` shares the sectors' common (cut) edges and
-  :func:`glued_prism` sweeps them together (no boolean: 0.1 s for the 1680-face
-  flexspline); :func:`glue` fuses separate solids with the boolean glue option instead.
+  :func:`glued_prism` sweeps them together (no boolean); :func:`glue` fuses separate solids with the boolean glue option instead.
 
 The end faces of the sectors stay separate faces: a STEP reader imports a solid whose end
 faces are bounded by 20 short wires several times faster than one bounded by one huge wire.
-:func:`volume` is accurate on B-spline prisms too (where OpenCascade's usual volume
-integration is not: see :func:`volume`).
+A solid's circular edges can be chamfered (:func:`chamfer_circular_edges`). Inspecting
+shapes (volume, area, face kinds, the validity check) is in :mod:`hd_cad.cad.inspect`.
 
 Kernel failures become :class:`CadError` with the part named in the message. Lengths in mm.
 """
@@ -33,37 +32,30 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 from OCP.BOPAlgo import BOPAlgo_GlueEnum
-from OCP.BRep import BRep_Builder, BRep_Tool
-from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRep import BRep_Builder
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Fuse
 from OCP.BRepBuilderAPI import (
     BRepBuilderAPI_MakeEdge,
     BRepBuilderAPI_MakeFace,
     BRepBuilderAPI_MakeVertex,
     BRepBuilderAPI_MakeWire,
-    BRepBuilderAPI_NurbsConvert,
 )
-from OCP.BRepCheck import BRepCheck_Analyzer
-from OCP.BRepGProp import BRepGProp
+from OCP.BRepFilletAPI import BRepFilletAPI_MakeChamfer
 from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
 from OCP.Geom import Geom_BSplineCurve, Geom_Circle
-from OCP.GeomAbs import GeomAbs_SurfaceType
+from OCP.GeomAbs import GeomAbs_CurveType, GeomAbs_SurfaceType
 from OCP.gp import gp_Ax2, gp_Dir, gp_Pln, gp_Pnt, gp_Vec
-from OCP.GProp import GProp_GProps
 from OCP.TColgp import TColgp_Array1OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
 from OCP.TopAbs import (
     TopAbs_EDGE,
     TopAbs_FACE,
-    TopAbs_SHELL,
     TopAbs_SOLID,
-    TopAbs_VERTEX,
-    TopAbs_WIRE,
 )
 from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopoDS import (
     TopoDS,
-    TopoDS_Compound,
     TopoDS_Edge,
     TopoDS_Face,
     TopoDS_Shape,
@@ -79,14 +71,19 @@ from OCP.TopTools import (
 from scipy.spatial import cKDTree
 
 from hd_cad.errors import HdCadError
-from hd_cad.sections.primitives import Arc, BSpline, Circle, Line, Loop, Primitive, Section
+from hd_cad.sections.primitives import (
+    Arc,
+    BSpline,
+    Circle,
+    Line,
+    Loop,
+    Primitive,
+    Section,
+)
 
 #: Largest end-to-start distance (mm) accepted between consecutive primitives of a loop:
 #: OpenCascade's confusion tolerance (Precision::Confusion).
 GAP_TOLERANCE_MM = 1.0e-7
-
-#: Relative accuracy asked of the Gauss-Kronrod integration in :func:`volume`.
-VOLUME_EPS = 1.0e-9
 
 _Z = gp_Dir(0.0, 0.0, 1.0)
 
@@ -466,8 +463,8 @@ def glue(parts: Sequence[TopoDS_Shape], what: str = "part") -> TopoDS_Solid:
     face/face intersections are skipped) and without the unify-same-domain cleaning
     build123d's booleans apply, so the coplanar end faces of the sectors stay separate
     faces bounded by short wires (which STEP readers import much faster). Sectors that
-    share whole edges are built faster still by :func:`glued_prism` (0.1 s against 0.3 s
-    for the flexspline's 20 sectors).
+    share whole edges are built faster still by :func:`glued_prism`
+    (``benchmarks/bench_cad.py``).
 
     Raises:
         CadError: the fuse failed or did not give exactly one solid.
@@ -501,121 +498,56 @@ def glue(parts: Sequence[TopoDS_Shape], what: str = "part") -> TopoDS_Solid:
     return found[0]
 
 
-def check_valid(shape: TopoDS_Shape, what: str) -> None:
-    """Raise :class:`CadError` naming ``what`` unless the kernel's shape check passes and
-    the shape is one closed solid."""
-    with kernel_errors(f"{what} check"):
-        analyzer = BRepCheck_Analyzer(shape, True, True)   # geometry too; in parallel
-        ok = analyzer.IsValid()
-        n_solids = len(solids(shape))
-        if not ok:
-            bad = []
-            for kind, name in ((TopAbs_FACE, "face"), (TopAbs_WIRE, "wire"),
-                               (TopAbs_EDGE, "edge"), (TopAbs_VERTEX, "vertex")):
-                n = 0
-                exp = TopExp_Explorer(shape, kind)
-                while exp.More():
-                    n += not analyzer.IsValid(exp.Current())
-                    exp.Next()
-                if n:
-                    bad.append(f"{n} {name}{'s' if n > 1 else ''}")
-            detail = ", ".join(bad) or "the shape as a whole"
-    if not ok:
-        raise CadError(f"{what} is not a valid shape: the kernel's check (BRepCheck_Analyzer) "
-                       f"fails on {detail} (a self-intersecting outline, a hole crossing the "
-                       "boundary, or pieces that do not fit)")
-    if n_solids != 1:
-        raise CadError(f"{what} is {n_solids} solids, not one")
-    exp = TopExp_Explorer(shape, TopAbs_SHELL)
-    while exp.More():
-        if not BRep_Tool.IsClosed_s(exp.Current()):
-            raise CadError(f"{what} has an open shell")
-        exp.Next()
+def chamfer_circular_edges(shape: TopoDS_Shape, radius_mm: float, size_mm: float, *,
+                           z_mm: Sequence[float], expected_edges: int,
+                           what: str = "part") -> TopoDS_Shape:
+    """Chamfer at 45 degrees, by ``size_mm``, every circular edge of radius ``radius_mm``
+    centred on the Z axis in one of the planes z = ``z_mm`` (the outer circular edges of a
+    prism), each against its one planar end face (``BRepFilletAPI_MakeChamfer``: one
+    conical face per edge; the end faces stay separate).
 
-
-def volume(shape: TopoDS_Shape, eps: float = VOLUME_EPS) -> float:
-    """Volume (mm^3) enclosed by the shape's faces, by the kernel's Gauss-Kronrod
-    integration (``BRepGProp.VolumePropertiesGK_s``, spans on) to relative error ``eps``.
-
-    Not the usual ``BRepGProp.VolumeProperties_s``: on a prism face over a multi-span
-    B-spline edge (a ``Geom_SurfaceOfLinearExtrusion``) its fixed Gauss rule integrates
-    across the curve's knots as if the face were one polynomial piece, and its adaptive
-    variant (``eps`` given) is fooled the same way: on the 202-tooth rigid gear (808
-    B-spline flanks) they come out 0.1 % low (default) and 2 % to 9 % off (eps 1e-9 to
-    1e-3), on a 9-span test prism 2.5e-6 to 3e-5 off, while exact arcs are right to
-    1e-13. The Gauss-Kronrod integration subdivides where its error estimate asks for it
-    and meets ``eps``: within 1e-10 of the exact section area times the width on the
-    rigid gear, 1e-13 on the flexspline.
+    Returns the chamfered shape: its solid if it holds exactly one (otherwise the whole
+    result, for :func:`hd_cad.cad.inspect.check_valid` to count).
 
     Raises:
-        CadError: the integration failed.
+        CadError: not exactly ``expected_edges`` such edges, an edge without exactly one
+            planar end face, or the kernel failed.
     """
-    with kernel_errors("volume"):
-        props = GProp_GProps()
-        err = BRepGProp.VolumePropertiesGK_s(shape, props, float(eps), False, True)
-        if err < 0.0:
-            raise CadError("volume: the kernel's integration failed")
-        return float(props.Mass())
-
-
-#: Surfaces whose faces GProp integrates without splitting at their basis curve's knots.
-_SWEPT = (GeomAbs_SurfaceType.GeomAbs_SurfaceOfExtrusion,
-          GeomAbs_SurfaceType.GeomAbs_SurfaceOfRevolution)
-
-
-def _span_aware_faces(shape: TopoDS_Shape) -> TopoDS_Compound:
-    """The shape's faces, those on swept surfaces (a prism over a B-spline edge) converted
-    to B-spline surfaces (``BRepBuilderAPI_NurbsConvert``), whose knots GProp honours."""
-    builder = BRep_Builder()
-    out = TopoDS_Compound()
-    builder.MakeCompound(out)
-    exp = TopExp_Explorer(shape, TopAbs_FACE)
-    while exp.More():
-        f = TopoDS.Face_s(exp.Current())
-        if BRepAdaptor_Surface(f).GetType() in _SWEPT:
-            f = TopoDS.Face_s(BRepBuilderAPI_NurbsConvert(f, True).Shape())
-        builder.Add(out, f)
-        exp.Next()
-    return out
-
-
-def area(shape: TopoDS_Shape, eps: float = VOLUME_EPS) -> float:
-    """Surface area (mm^2), to relative error ``eps``.
-
-    ``BRepGProp.SurfaceProperties_s`` has no Gauss-Kronrod variant and shares the knot
-    blindness described in :func:`volume` (a 9-span B-spline prism's area comes out
-    2.4e-6 low by default, 2.8e-5 with eps = 1e-9), so faces on swept surfaces are first
-    converted to B-spline surfaces, on which the adaptive integration is exact to rounding.
-    """
-    with kernel_errors("surface area"):
-        props = GProp_GProps()
-        BRepGProp.SurfaceProperties_s(_span_aware_faces(shape), props, float(eps))
-        return float(props.Mass())
-
-
-_SURFACE_NAMES = {
-    GeomAbs_SurfaceType.GeomAbs_Plane: "plane",
-    GeomAbs_SurfaceType.GeomAbs_Cylinder: "cylinder",
-    GeomAbs_SurfaceType.GeomAbs_BSplineSurface: "bspline",
-    GeomAbs_SurfaceType.GeomAbs_SurfaceOfExtrusion: "extrusion",
-}
-
-
-def face_kinds(shape: TopoDS_Shape) -> list[tuple[str, float | None, float | None]]:
-    """Each face as ``(kind, radius_mm, normal_z)``.
-
-    ``kind`` is ``plane``, ``cylinder``, ``bspline``, ``extrusion`` (a prism over a
-    B-spline edge) or ``other``; ``radius_mm`` is a cylinder's radius; ``normal_z`` the z
-    component of a plane's normal (0 for a tangent-line flank, +-1 for an end face).
-    """
-    out = []
-    exp = TopExp_Explorer(shape, TopAbs_FACE)
-    while exp.More():
-        s = BRepAdaptor_Surface(TopoDS.Face_s(exp.Current()))
-        t = s.GetType()
-        kind = _SURFACE_NAMES.get(t, "other")
-        radius = s.Cylinder().Radius() if kind == "cylinder" else None
-        nz = s.Plane().Axis().Direction().Z() if kind == "plane" else None
-        out.append((kind, radius, nz))
-        exp.Next()
-    return out
+    r_out, c = radius_mm, size_mm
+    with kernel_errors(f"{what} chamfer"):
+        owners = TopTools_IndexedDataMapOfShapeListOfShape()
+        TopExp.MapShapesAndAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, owners)
+        maker = BRepFilletAPI_MakeChamfer(shape)
+        found = 0
+        for i in range(1, owners.Extent() + 1):
+            e = TopoDS.Edge_s(owners.FindKey(i))
+            curve = BRepAdaptor_Curve(e)
+            if curve.GetType() != GeomAbs_CurveType.GeomAbs_Circle:
+                continue
+            circ = curve.Circle()
+            at = circ.Location()
+            if (abs(circ.Radius() - r_out) > GAP_TOLERANCE_MM
+                    or abs(at.X()) > GAP_TOLERANCE_MM
+                    or abs(at.Y()) > GAP_TOLERANCE_MM
+                    or min(abs(at.Z() - z) for z in z_mm) > GAP_TOLERANCE_MM):
+                continue
+            ends = [TopoDS.Face_s(f) for f in owners.FindFromIndex(i)
+                    if BRepAdaptor_Surface(TopoDS.Face_s(f)).GetType()
+                    == GeomAbs_SurfaceType.GeomAbs_Plane]
+            if len(ends) != 1:
+                raise CadError(f"{what} chamfer: an outer edge at z = {at.Z():g} "
+                               f"mm has {len(ends)} end faces, not one")
+            maker.Add(float(c), float(c), e, ends[0])
+            found += 1
+        if found != expected_edges:
+            raise CadError(f"{what} chamfer: found {found} outer circular edges, "
+                           f"expected {expected_edges}")
+        maker.Build()
+        if not maker.IsDone():
+            raise CadError(f"{what} chamfer: the kernel could not chamfer the "
+                           f"outer edges by {c} mm")
+        chamfered = maker.Shape()
+        pieces = solids(chamfered)
+        if len(pieces) == 1:              # the solid itself (check_valid counts the rest)
+            chamfered = pieces[0]
+    return chamfered

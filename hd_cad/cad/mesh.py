@@ -32,7 +32,8 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS
 
-from hd_cad.check.engine3d import max_edge_angle_deg
+from hd_cad.check.mesh import (Mesh, closed_manifold_problem, max_edge_angle_deg,
+                               signed_volume_mm3)
 from hd_cad.cad.export import STL_ANGULAR_TOLERANCE_RAD, import_step, topods
 from hd_cad.cad.kernel import CadError, kernel_errors
 
@@ -82,29 +83,6 @@ def merge_vertices(vertices: np.ndarray, faces: np.ndarray,
     keep = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])
     used, inverse = np.unique(f[keep], return_inverse=True)
     return vertices[used].copy(), inverse.reshape(-1, 3).astype(np.int64)
-
-
-def closed_manifold_problem(faces: np.ndarray) -> str | None:
-    """Why a triangle mesh is not closed, oriented and 2-manifold, or None if it is: every
-    directed edge must occur once and its reverse once."""
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    n = int(faces.max()) + 1 if faces.size else 1
-    key = e[:, 0] * n + e[:, 1]
-    uniq, counts = np.unique(key, return_counts=True)
-    if np.any(counts > 1):
-        return f"{int(np.sum(counts > 1))} directed edges are used twice (inconsistent " \
-               "orientation or a non-manifold edge)"
-    rev = e[:, 1] * n + e[:, 0]
-    missing = ~np.isin(rev, uniq)
-    if np.any(missing):
-        return f"{int(np.sum(missing))} edges have no neighbour (the mesh is open)"
-    return None
-
-
-def signed_volume_mm3(vertices: np.ndarray, faces: np.ndarray) -> float:
-    """Volume enclosed by a closed triangle mesh (positive when normals point out)."""
-    a, b, c = (vertices[faces[:, i]] for i in range(3))
-    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
 
 
 def tessellate(shape: Any, tolerance_mm: float,
@@ -180,10 +158,9 @@ def chord_volume_bound_mm3(area_mm2: float, tolerance_mm: float) -> float:
 def part_meshes(design, section=None, tolerance_mm: float | None = None,
                 angular_tolerance_rad: float = STL_ANGULAR_TOLERANCE_RAD):
     """The flexspline and rigid gear of ``design`` built and meshed for the 3D check:
-    (flexspline :class:`~hd_cad.check.engine3d.Mesh`, rigid gear ``Mesh``), at
+    (flexspline :class:`~hd_cad.check.mesh.Mesh`, rigid gear ``Mesh``), at
     ``tolerance_mm`` (default ``design.check.mesh_tolerance_mm``). ``section``: a
     :class:`~hd_cad.sections.rigid.RigidSection` already computed for the design."""
-    from hd_cad.check.engine3d import Mesh
     from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid
 
     tol = design.check.mesh_tolerance_mm if tolerance_mm is None else tolerance_mm
@@ -196,6 +173,7 @@ def part_meshes(design, section=None, tolerance_mm: float | None = None,
 
 __all__ = [
     "MERGE_TOLERANCE_MM",
+    "Mesh",
     "MeshError",
     "chord_volume_bound_mm3",
     "closed_manifold_problem",

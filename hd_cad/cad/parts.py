@@ -23,7 +23,7 @@ from hd_cad.design import Design
 from hd_cad.sections.flexspline import ring_section, sector_sections
 from hd_cad.sections.primitives import Section
 from hd_cad.model.profile import tooth_geometry
-from hd_cad.cad import kernel
+from hd_cad.cad import inspect, kernel
 
 #: Sectors of the flexspline ring in :func:`flexspline_sections` unless told otherwise.
 DEFAULT_SECTORS = 20
@@ -39,7 +39,7 @@ def ring_solid(sections: Section | Sequence[Section], width_mm: float, *,
         width_mm: face width along +Z (mm).
         name: the part's name: the solid's ``label``, the product name in a STEP file,
             and the name in error messages.
-        check: run the kernel's shape check (:func:`kernel.check_valid`).
+        check: run the kernel's shape check (:func:`inspect.check_valid`).
 
     Returns:
         One build123d ``Solid`` labelled ``name``.
@@ -64,7 +64,7 @@ def ring_solid(sections: Section | Sequence[Section], width_mm: float, *,
                       for i, s in enumerate(sections)]
             shape = kernel.glue(prisms, name)
     if check:
-        kernel.check_valid(shape, name)
+        inspect.check_valid(shape, name)
     solid = Solid(shape)
     solid.label = name
     return solid
@@ -131,7 +131,7 @@ def flexspline_solid(design: Design, n_sectors: int | None = None, *,
                       name="flexspline", check=False)
     shape = cup_solid(ring.wrapped, design, "flexspline")
     if check:
-        kernel.check_valid(shape, "flexspline")
+        inspect.check_valid(shape, "flexspline")
     solid = Solid(shape)
     solid.label = "flexspline"
     return solid
@@ -166,7 +166,8 @@ def rigid_gear_solid(design: Design, *, n_sectors: int | None = None,
     The section's mounting holes go through; each sector holds its holes whole. Both outer
     circular edges (radius ``rs.outer_radius_mm`` at z = 0 and z = b) are then chamfered at
     45 degrees by ``rs.spec.chamfer_mm`` (``BRepFilletAPI_MakeChamfer``: one conical face
-    per sector and end, the sectors' end faces stay separate), which removes exactly
+    per sector and end, the sectors' end faces stay separate;
+    :func:`kernel.chamfer_circular_edges`), which removes exactly
     ``rs.chamfer_volume_mm3``: the volume is ``rs.section.area() * b - rs.chamfer_volume_mm3``.
 
     Raises:
@@ -175,7 +176,7 @@ def rigid_gear_solid(design: Design, *, n_sectors: int | None = None,
     """
     from hd_cad.sections.primitives import Arc
     from hd_cad.sections.rigid import rigid_gear_section
-    from hd_cad.sections.rigid import sector_sections as rigid_sectors
+    from hd_cad.sections.rigid_sectors import sector_sections as rigid_sectors
 
     from hd_cad.design import TEETH_PER_SECTOR
 
@@ -189,57 +190,14 @@ def rigid_gear_solid(design: Design, *, n_sectors: int | None = None,
     if c == 0.0:
         return solid
 
-    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
-    from OCP.BRepFilletAPI import BRepFilletAPI_MakeChamfer
-    from OCP.GeomAbs import GeomAbs_CurveType, GeomAbs_SurfaceType
-    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
-    from OCP.TopExp import TopExp
-    from OCP.TopoDS import TopoDS
-    from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
-
     r_out = rs.outer_radius_mm
     # the outer circle's arcs (one per sector, two for the whole ring), at both ends
     expected = 2 * sum(isinstance(p, Arc) and p.radius == r_out and p.center == (0.0, 0.0)
                        for sec in sections for p in sec.outer.items)
-    with kernel.kernel_errors("rigid_gear chamfer"):
-        shape = solid.wrapped
-        owners = TopTools_IndexedDataMapOfShapeListOfShape()
-        TopExp.MapShapesAndAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, owners)
-        maker = BRepFilletAPI_MakeChamfer(shape)
-        found = 0
-        for i in range(1, owners.Extent() + 1):
-            e = TopoDS.Edge_s(owners.FindKey(i))
-            curve = BRepAdaptor_Curve(e)
-            if curve.GetType() != GeomAbs_CurveType.GeomAbs_Circle:
-                continue
-            circ = curve.Circle()
-            at = circ.Location()
-            if (abs(circ.Radius() - r_out) > kernel.GAP_TOLERANCE_MM
-                    or abs(at.X()) > kernel.GAP_TOLERANCE_MM
-                    or abs(at.Y()) > kernel.GAP_TOLERANCE_MM
-                    or min(abs(at.Z()), abs(at.Z() - width)) > kernel.GAP_TOLERANCE_MM):
-                continue
-            ends = [TopoDS.Face_s(f) for f in owners.FindFromIndex(i)
-                    if BRepAdaptor_Surface(TopoDS.Face_s(f)).GetType()
-                    == GeomAbs_SurfaceType.GeomAbs_Plane]
-            if len(ends) != 1:
-                raise kernel.CadError(f"rigid_gear chamfer: an outer edge at z = {at.Z():g} "
-                                      f"mm has {len(ends)} end faces, not one")
-            maker.Add(float(c), float(c), e, ends[0])
-            found += 1
-        if found != expected:
-            raise kernel.CadError(f"rigid_gear chamfer: found {found} outer circular edges, "
-                                  f"expected {expected}")
-        maker.Build()
-        if not maker.IsDone():
-            raise kernel.CadError(f"rigid_gear chamfer: the kernel could not chamfer the "
-                                  f"outer edges by {c} mm")
-        chamfered = maker.Shape()
-        pieces = kernel.solids(chamfered)
-        if len(pieces) == 1:              # the solid itself (check_valid counts the rest)
-            chamfered = pieces[0]
+    chamfered = kernel.chamfer_circular_edges(solid.wrapped, r_out, c, z_mm=(0.0, width),
+                                              expected_edges=expected, what="rigid_gear")
     if check:
-        kernel.check_valid(chamfered, "rigid_gear")
+        inspect.check_valid(chamfered, "rigid_gear")
     out = Solid(chamfered)
     out.label = "rigid_gear"
     return out

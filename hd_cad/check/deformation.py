@@ -1,5 +1,5 @@
 """The whole flexspline deformed by the wave generator and placed in the rigid gear's frame
-(pure numpy; the model's kinematics applied to every tooth, model.md section 3).
+(pure numpy; the model's kinematics applied to every tooth, docs/model.md section 3).
 
 Frames and angles. The undeformed flexspline (the part as built) has tooth 0 centred on +Y;
 its *cells* are the pitch sectors about the teeth, numbered ``j`` clockwise (cell j centred

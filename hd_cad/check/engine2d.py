@@ -140,7 +140,7 @@ def sector_signed_distance(cell: ToothCell, x, y):
     the top land for points within rounding of the axis (its end ray computed from
     cos(pi / 2) = 6e-17 passes ~1e-15 mm off it), where a symmetric pose (phi = k pi: mu = 0
     and the tooth centred on a rigid space) puts the rigid root arc's middle sample: the
-    distance fell to corner A, 116 um instead of 7 um on a penetrating cup (issue 9)."""
+    distance fell to corner A's (tests/test_wraparound.py)."""
     ax = np.abs(x)
     r = np.sqrt(ax * ax + y * y)
     d2 = None
@@ -367,8 +367,8 @@ def check_2d(design: Design, rs: RigidSection, n_angles: int | None = None,
 
     ``cell``: the flexspline tooth to check (default: the design's), so a test can mesh a
     rigid gear with another tooth. ``areas``: compute overlap areas, at the angles of
-    index ``area_angles`` (default: all; NaN where not computed: a polygon boolean per
-    penetrating tooth costs 0.1 ms, seconds on a design that overlaps everywhere).
+    index ``area_angles`` (default: all; NaN where not computed: it costs a polygon
+    boolean per penetrating tooth, seconds on a design that overlaps everywhere).
     ``progress``: called with (done, total) sections.
     """
     settings = design.check

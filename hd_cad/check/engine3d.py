@@ -4,10 +4,9 @@ The undeformed flexspline mesh (part frame: tooth 0 on +Y, axis +Z, ring from z 
 z = b) is deformed vertex by vertex by :func:`hd_cad.check.deformation.deform_xyz` at each
 wave-generator angle and intersected with the rigid gear's mesh (fixed, its own frame).
 Both ``manifold3d.Manifold`` objects are built once; per angle only the flexspline's
-vertex positions change (``Manifold.warp_batch``: 7 ms for the paper ring's 19k
-triangles against 15 ms to rebuild the manifold from new vertex arrays; the
-intersection with the rigid gear's 64k triangles, ~40-60 ms, dominates either way:
-``benchmarks/bench_check.py``).
+vertex positions change (``Manifold.warp_batch``, faster than rebuilding the manifold
+from new vertex arrays; the intersection with the rigid gear dominates either way:
+``benchmarks/bench_check.py`` and ``benchmarks/bench_boolean.py`` measure it).
 
 Per angle the overlap solid O = F(theta) ∩ R gives
 
@@ -34,10 +33,15 @@ Per angle the overlap solid O = F(theta) ∩ R gives
   outlines and maximised along O's edges by bisection; it misses the exact geometry's
   depth by the meshes' chord error (at most the mesh tolerance).
 
-Meshes: :class:`Mesh` holds plain arrays; :func:`prepare_flexspline` crops a flexspline
-mesh to the rigid gear's axial slab (a cup's body never meets the rigid gear) and, for a
-coning cup, cuts it at the sections' z so that each section carries its own deformation
-coefficient. Lengths in mm, angles in radians unless a name says deg.
+Meshes: :class:`hd_cad.check.mesh.Mesh` (the neutral mesh module) holds plain arrays, the
+vertices are moved by :func:`hd_cad.check.deform3d.deform_vertices`;
+:func:`prepare_flexspline` crops a flexspline mesh to the rigid gear's axial slab (a cup's
+body never meets the rigid gear) and, for a coning cup, cuts it at the sections' z so that
+each section carries its own deformation coefficient. :func:`pose_meshes` gives the
+deformed flexspline and the overlap solid at one angle, by the same warp and boolean as
+:func:`check_3d`. The boolean engine is manifold3d, called directly (``warp_batch`` and
+``^``): ``benchmarks/bench_boolean.py`` times it against trimesh's manifold engine on the
+same meshes. Lengths in mm, angles in radians unless a name says deg.
 """
 
 from __future__ import annotations
@@ -45,16 +49,27 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from hd_cad.check.deformation import cones, deform_xyz, section_positions_mm
+from hd_cad.check.deform3d import deform_vertices
+from hd_cad.check.deformation import cones, section_positions_mm
+from hd_cad.check.mesh import (
+    SNAP_MM,
+    Mesh,
+    MeshInputError,
+    _checked,
+    _from_manifold,
+    _manifold,
+    axial_planes,
+    crop_to_slab,
+    empty_mesh,
+    split_at_z_levels,
+    split_by_planes,
+)
 from hd_cad.design import Design
-from hd_cad.errors import HdCadError
 
-#: Vertices closer than this (mm) to a splitting plane count as lying on it.
-SNAP_MM = 1.0e-7
 #: The flexspline mesh is cropped to z in [-CROP_MARGIN_MM, b + CROP_MARGIN_MM].
 CROP_MARGIN_MM = 0.5
 #: The outlines the depths are measured to are sampled (to find each point's nearest
@@ -62,269 +77,8 @@ CROP_MARGIN_MM = 0.5
 DEPTH_STEP_FRACTION = 0.25
 #: The faces' sections are sliced this far (mm) inside the face width for the depths.
 SLICE_INSET_MM = 1.0e-4
-#: A coning mesh with more distinct z than this is deformed by interpolation in z.
-MAX_Z_LEVELS = 16
 #: Overlaps below this volume (mm^3) are treated as empty (boolean round-off).
 EMPTY_VOLUME_MM3 = 1.0e-12
-
-
-class MeshInputError(HdCadError):
-    """A mesh given to the 3D check is malformed (the message names the argument)."""
-
-
-# --------------------------------------------------------------------------- meshes
-
-@dataclass(frozen=True)
-class Mesh:
-    """A closed, outward-oriented triangle mesh: ``vertices`` (n, 3) float64 in mm and
-    ``faces`` (m, 3) int64 indices into them."""
-
-    vertices: np.ndarray = field(repr=False)
-    faces: np.ndarray = field(repr=False)
-
-    def __post_init__(self) -> None:
-        v = np.ascontiguousarray(self.vertices, dtype=np.float64)
-        f = np.ascontiguousarray(self.faces, dtype=np.int64)
-        if v.ndim != 2 or v.shape[1] != 3:
-            raise MeshInputError(f"Mesh.vertices must have shape (n, 3), got {v.shape}")
-        if f.ndim != 2 or f.shape[1] != 3:
-            raise MeshInputError(f"Mesh.faces must have shape (m, 3), got {f.shape}")
-        if f.size and (f.min() < 0 or f.max() >= len(v)):
-            raise MeshInputError(f"Mesh.faces index vertices outside 0..{len(v) - 1}")
-        object.__setattr__(self, "vertices", v)
-        object.__setattr__(self, "faces", f)
-
-    @property
-    def n_triangles(self) -> int:
-        return len(self.faces)
-
-    def volume_mm3(self, vertices: np.ndarray | None = None) -> float:
-        """Enclosed volume (mm^3), optionally with other positions of the same vertices."""
-        v = self.vertices if vertices is None else vertices
-        a, b, c = (v[self.faces[:, i]] for i in range(3))
-        return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
-
-    def max_edge_angle_deg(self) -> float:
-        """The largest angle (deg) about the Z axis that an edge spans."""
-        return max_edge_angle_deg(self.vertices, self.faces)
-
-
-def max_edge_angle_deg(vertices: np.ndarray, faces: np.ndarray) -> float:
-    """The largest angle (deg) about the Z axis that an edge of the mesh spans (the
-    shorter way round)."""
-    if not len(faces):
-        return 0.0
-    a = np.arctan2(vertices[:, 1], vertices[:, 0])
-    e = _edges(faces)
-    d = np.abs(np.angle(np.exp(1j * (a[e[:, 0]] - a[e[:, 1]]))))
-    return float(np.degrees(d.max()))
-
-
-def _edges(faces: np.ndarray) -> np.ndarray:
-    return np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-
-
-def _checked(make: Callable[[], object], what: str):
-    """The Manifold that ``make()`` returns, or MeshInputError ``"{what} (ErrorName)"`` when
-    it failed. manifold3d 3.x returns a Manifold with an error status (and its queries then
-    read as empty: a failed boolean would pass for no overlap); 4.x raises ManifoldError,
-    whose ``code`` is that status, from constructors, warps and queries (booleans stay
-    lazy: ``status()`` reads their error without raising in both)."""
-    import manifold3d
-
-    raised = getattr(manifold3d, "ManifoldError", None)      # 4.x only
-    try:
-        m = make()
-    except Exception as exc:
-        if raised is None or not isinstance(exc, raised):
-            raise
-        code = getattr(exc, "code", None)
-        raise MeshInputError(f"{what} ({code.name if code is not None else exc})") from None
-    status = m.status()
-    if status != manifold3d.Error.NoError:
-        raise MeshInputError(f"{what} ({status.name})")
-    return m
-
-
-def _manifold(mesh: Mesh, what: str):
-    import manifold3d
-
-    problem = f"{what}: not a closed oriented 2-manifold mesh"
-    m = _checked(lambda: manifold3d.Manifold(manifold3d.Mesh64(
-        vert_properties=np.ascontiguousarray(mesh.vertices),
-        tri_verts=np.ascontiguousarray(mesh.faces.astype(np.uint64)))), problem)
-    if m.is_empty():
-        raise MeshInputError(f"{problem} ({manifold3d.Error.NoError.name})")
-    return m
-
-
-def _from_manifold(m) -> Mesh:
-    out = m.to_mesh64()
-    return Mesh(np.array(out.vert_properties, dtype=np.float64)[:, :3].copy(),
-                np.array(out.tri_verts, dtype=np.int64))
-
-
-# --------------------------------------------------------------------------- splitting
-
-def split_by_plane(mesh: Mesh, normal: Sequence[float], offset: float,
-                   snap_mm: float = SNAP_MM) -> Mesh:
-    """The same surface with every triangle that crosses the plane n . x = offset (``normal``
-    a unit vector) split along it; vertices within ``snap_mm`` of the plane count as on
-    it. Neighbouring triangles share the new vertices, so a closed mesh stays closed and
-    keeps its orientation and its volume."""
-    n = np.asarray(normal, dtype=float)
-    v, f = mesh.vertices, mesh.faces
-    d = v @ n - offset
-    s = np.where(np.abs(d) <= snap_mm, 0, np.sign(d)).astype(np.int8)
-    sf = s[f]
-    cross = (sf.max(axis=1) > 0) & (sf.min(axis=1) < 0)
-    if not cross.any():
-        return mesh
-    keep = f[~cross]
-    fc, sc = f[cross], sf[cross]
-    # rotate each crossing triangle (cyclically: orientation kept) so that vertex 0 is
-    # the special one: the vertex on the plane (case "one on"), else the lone vertex on
-    # its side (case "apex")
-    on = sc == 0
-    one_on = on.any(axis=1)
-    lone = np.where(one_on[:, None], on,
-                    sc != np.where((sc.sum(axis=1) > 0)[:, None], 1, -1))
-    k = np.argmax(lone, axis=1)
-    idx = (k[:, None] + np.arange(3)) % 3
-    tri = np.take_along_axis(fc, idx, axis=1)
-    # the edges the plane crosses: (1, 2) in case "one on", (0, 1) and (0, 2) in "apex"
-    e_a = np.where(one_on, tri[:, 1], tri[:, 0])
-    e_b = np.where(one_on, tri[:, 2], tri[:, 1])
-    e_pairs = np.concatenate([np.column_stack([e_a, e_b]),
-                              tri[~one_on][:, [0, 2]]])
-    lo, hi = e_pairs.min(axis=1), e_pairs.max(axis=1)
-    uniq, inv = np.unique(np.column_stack([lo, hi]), axis=0, return_inverse=True)
-    inv = inv.ravel()
-    da, db = d[uniq[:, 0]], d[uniq[:, 1]]
-    t = (da / (da - db))[:, None]
-    new_v = v[uniq[:, 0]] + t * (v[uniq[:, 1]] - v[uniq[:, 0]])
-    base = len(v)
-    m_first = base + inv[:len(tri)]              # on edge (1,2) or (0,1)
-    m_second = base + inv[len(tri):]             # on edge (0,2), apex case only
-    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
-    oo = one_on
-    out = [keep,
-           np.column_stack([a[oo], b[oo], m_first[oo]]),
-           np.column_stack([a[oo], m_first[oo], c[oo]])]
-    ap = ~one_on
-    m1, m2 = m_first[ap], m_second
-    out += [np.column_stack([a[ap], m1, m2]),
-            np.column_stack([m1, b[ap], c[ap]]),
-            np.column_stack([m1, c[ap], m2])]
-    return Mesh(np.vstack([v, new_v]), np.vstack(out))
-
-
-def split_by_planes(mesh: Mesh, planes: Sequence[tuple[Sequence[float], float]]) -> Mesh:
-    """:func:`split_by_plane` for each (unit normal, offset) in turn."""
-    for normal, offset in planes:
-        mesh = split_by_plane(mesh, normal, offset)
-    return mesh
-
-
-def split_at_z_levels(mesh: Mesh, levels: Sequence[float], snap_mm: float = SNAP_MM) -> Mesh:
-    """The same surface with every triangle cut along the planes z = ``levels``.
-
-    All planes at once, so a triangle crossing n of them becomes about 2 n + 1 triangles
-    (cutting plane after plane would double the pieces at every plane): with its corners
-    sorted by z (lo, mid, hi), the triangle between two neighbouring planes is the quad
-    (or, holding ``mid``, the pentagon) between its long edge lo-hi and its chain
-    lo-mid-hi, fanned into triangles. The cut points are shared through their (edge,
-    plane), so a closed mesh stays closed, oriented and of the same volume; corners within
-    ``snap_mm`` of a plane count as on it."""
-    planes = np.unique(np.asarray(levels, dtype=float))
-    v, f = mesh.vertices, mesh.faces
-    if not planes.size or not len(f):
-        return mesh
-    z = v[:, 2]
-    order = np.argsort(z[f], axis=1, kind="stable")
-    srt = np.take_along_axis(f, order, axis=1)
-    z0, z1, z2 = z[srt[:, 0]], z[srt[:, 1]], z[srt[:, 2]]
-    first = np.searchsorted(planes, z0 + snap_mm, side="right")
-    n = np.maximum(np.searchsorted(planes, z2 - snap_mm, side="left") - first, 0)
-    cut = n > 0
-    if not cut.any():
-        return mesh
-    keep = f[~cut]
-    # a sorted triple that is a cyclic shift of the original keeps its orientation
-    even = ((order[cut, 1] - order[cut, 0]) % 3) == 1
-    srt, z1, first, n = srt[cut], z1[cut], first[cut], n[cut]
-    n_t = len(srt)
-    # one entry per (triangle, plane crossed)
-    t = np.repeat(np.arange(n_t), n)
-    k = first[t] + np.arange(t.size) - np.repeat(np.cumsum(n) - n, n)
-    zk = planes[k]
-    i0, i1, i2 = srt[t, 0], srt[t, 1], srt[t, 2]
-    below = zk < z1[t] - snap_mm
-    above = zk > z1[t] + snap_mm
-    # the new points: on the long edge (i0, i2) always, on the chain unless at mid
-    eu = np.concatenate([i0, np.where(below, i0, i1)[below | above]])
-    ev = np.concatenate([i2, np.where(below, i1, i2)[below | above]])
-    ek = np.concatenate([k, k[below | above]])
-    lo_e, hi_e = np.minimum(eu, ev), np.maximum(eu, ev)
-    keys, inv = np.unique(np.column_stack([lo_e, hi_e, ek]), axis=0, return_inverse=True)
-    inv = inv.ravel()
-    pu, pv = v[keys[:, 0]], v[keys[:, 1]]
-    frac = (planes[keys[:, 2]] - pu[:, 2]) / (pv[:, 2] - pu[:, 2])
-    new_v = pu + frac[:, None] * (pv - pu)
-    new_v[:, 2] = planes[keys[:, 2]]
-    ids = len(v) + inv
-    long_id = ids[:t.size]
-    chain_id = i1.copy()
-    chain_id[below | above] = ids[t.size:]
-    # rungs per triangle: (lo, lo), one per plane crossed, (hi, hi)
-    n_r = n + 2
-    r_start = np.cumsum(n_r) - n_r
-    rung_l = np.empty(n_r.sum(), dtype=np.int64)
-    rung_s = np.empty_like(rung_l)
-    rung_l[r_start], rung_s[r_start] = srt[:, 0], srt[:, 0]
-    last = r_start + n_r - 1
-    rung_l[last], rung_s[last] = srt[:, 2], srt[:, 2]
-    inner = np.repeat(r_start + 1, n) + (np.arange(t.size) - np.repeat(np.cumsum(n) - n, n))
-    rung_l[inner], rung_s[inner] = long_id, chain_id
-    # pieces r = 0..n between rungs r and r + 1; mid goes into one unless on a plane
-    n_p = n + 1
-    pt = np.repeat(np.arange(n_t), n_p)
-    pr = np.arange(pt.size) - np.repeat(np.cumsum(n_p) - n_p, n_p)
-    a = r_start[pt] + pr
-    la, sa, lb, sb = rung_l[a], rung_s[a], rung_l[a + 1], rung_s[a + 1]
-    on_plane = np.zeros(n_t, dtype=bool)
-    np.logical_or.at(on_plane, t, ~(below | above))
-    mid_piece = np.clip(np.searchsorted(planes, z1, side="left") - first, 0, n)
-    has_mid = (pr == mid_piece[pt]) & ~on_plane[pt]
-    mid = srt[pt, 1]
-    tris = [np.column_stack([la, lb, sb]),
-            np.column_stack([la, sb, np.where(has_mid, mid, sa)]),
-            np.column_stack([la, mid, sa])[has_mid]]
-    flip = [even[pt], even[pt], even[pt][has_mid]]
-    out = []
-    for tri, fl in zip(tris, flip):
-        tri = np.where(fl[:, None], tri[:, ::-1], tri)
-        ok = (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 2] != tri[:, 0])
-        out.append(tri[ok])
-    return Mesh(np.vstack([v, new_v]), np.vstack([keep] + out))
-
-
-def axial_planes(z1: int, refine_angle_deg: float | None) -> list[tuple[tuple, float]]:
-    """Planes through the Z axis on every pitch-cell boundary of a z1-tooth flexspline
-    (cell j centred at the clockwise angle 2 pi j / z1 from +Y, boundaries half a pitch
-    either side), each cell further split evenly so that no wedge exceeds
-    ``refine_angle_deg``. A plane through the axis cuts the ring twice, so planes cover
-    half a turn; an even z1 puts both cuts on cell boundaries."""
-    pitch = 360.0 / z1
-    per = 1 if refine_angle_deg is None else max(1, math.ceil(pitch / refine_angle_deg - 1e-9))
-    step = pitch / per
-    n_half = z1 * per // 2 if z1 % 2 == 0 else z1 * per
-    angles = 0.5 * pitch + step * np.arange(n_half)           # clockwise from +Y
-    out = []
-    for a in np.radians(angles):
-        # the plane holding the direction (sin a, cos a, 0) and the axis
-        out.append(((math.cos(a), -math.sin(a), 0.0), 0.0))
-    return out
 
 
 # --------------------------------------------------------------------------- preparation
@@ -349,23 +103,6 @@ class PreparedFlexspline:
     @property
     def n_triangles(self) -> int:
         return self.mesh.n_triangles
-
-
-def crop_to_slab(mesh: Mesh, z_lo: float, z_hi: float) -> Mesh:
-    """The closed mesh of the solid's part with z_lo <= z <= z_hi (cut faces capped by
-    manifold3d); the mesh itself when it lies within."""
-    z = mesh.vertices[:, 2]
-    if z.min() >= z_lo and z.max() <= z_hi:
-        return mesh
-    m = _manifold(mesh, "flexspline mesh")
-    if z.min() < z_lo:
-        m = m.trim_by_plane((0.0, 0.0, 1.0), z_lo)
-    if z.max() > z_hi:
-        m = m.trim_by_plane((0.0, 0.0, -1.0), -z_hi)
-    m = _checked(lambda: m, f"flexspline mesh cropped to z = {z_lo}..{z_hi} mm")
-    if m.is_empty():
-        raise MeshInputError(f"flexspline mesh: nothing of it lies in z = {z_lo}..{z_hi} mm")
-    return _from_manifold(m)
 
 
 def prepare_flexspline(design: Design, mesh: Mesh, refine_angle_deg: float | None = None, *,
@@ -411,40 +148,6 @@ def prepare_flexspline(design: Design, mesh: Mesh, refine_angle_deg: float | Non
                               source_triangles=mesh.n_triangles, cell_split=cell_split,
                               refine_angle_deg=refine_angle_deg)
 
-
-def deform_vertices(design: Design, theta_rad: float, xyz: np.ndarray,
-                    max_levels: int = MAX_Z_LEVELS) -> np.ndarray:
-    """:func:`hd_cad.check.deformation.deform_xyz` of the vertices (n, 3) at ``theta_rad``.
-
-    A coning design evaluates one wave generator per distinct z; when the vertices sit on
-    more than ``max_levels`` of them (a cup split along planes through the axis), each
-    vertex is instead interpolated linearly in z between the deformations at about
-    ``max_levels`` levels (half the most used ones, half evenly spaced), exact on those.
-    The mapping is smooth in z (the coefficient is linear in z and the pose nearly
-    linear in it), so the error is second order: below 1e-5 mm on the paper cup."""
-    xyz = np.asarray(xyz, dtype=float)
-    if not cones(design):
-        return deform_xyz(design, theta_rad, xyz)
-    z = np.round(xyz[:, 2], 6)
-    levels, counts = np.unique(z, return_counts=True)
-    if len(levels) <= max_levels:
-        return deform_xyz(design, theta_rad, xyz)
-    half = max_levels // 2
-    pick = levels[np.argsort(-counts, kind="stable")[:half]]
-    grid = np.unique(np.concatenate([pick, np.linspace(levels[0], levels[-1], half)]))
-    i = np.clip(np.searchsorted(grid, z, side="right") - 1, 0, len(grid) - 2)
-    w = (z - grid[i]) / (grid[i + 1] - grid[i])
-    lo, hi = xyz.copy(), xyz.copy()
-    lo[:, 2], hi[:, 2] = grid[i], grid[i + 1]
-    d_lo, d_hi = deform_xyz(design, theta_rad, lo), deform_xyz(design, theta_rad, hi)
-    out = xyz.copy()
-    out[:, :2] = (1.0 - w)[:, None] * d_lo[:, :2] + w[:, None] * d_hi[:, :2]
-    return out
-
-
-def deformed_mesh(design: Design, mesh: Mesh, theta_rad: float) -> Mesh:
-    """The flexspline mesh deformed at ``theta_rad`` (same faces, moved vertices)."""
-    return Mesh(deform_vertices(design, float(theta_rad), mesh.vertices), mesh.faces)
 
 
 # --------------------------------------------------------------------------- the check
@@ -703,3 +406,27 @@ def check_3d(design: Design, flex_mesh: Mesh | PreparedFlexspline, rigid_mesh: M
                    max_edge_angle_deg=(prepared.max_edge_angle_deg if prepared is not None
                                        else fmesh.max_edge_angle_deg()),
                    seconds_per_angle=per, setup_seconds=setup)
+
+
+
+def pose_meshes(design: Design, flex_mesh: Mesh | PreparedFlexspline, rigid_mesh: Mesh,
+                theta_rad: float, *, flex_manifold=None, rigid_manifold=None
+                ) -> tuple[Mesh, Mesh]:
+    """(the deformed flexspline, the overlap solid O = F(theta) ∩ R) at ``theta_rad``, by
+    the same warp and intersection as :func:`check_3d` (so vol(O) is its
+    ``overlap_volume_mm3`` there); O is an empty mesh when the parts do not overlap (or
+    only by boolean round-off, below ``EMPTY_VOLUME_MM3``). ``flex_manifold`` /
+    ``rigid_manifold``: the meshes' ``manifold3d.Manifold`` if already built
+    (:func:`hd_cad.check.mesh.to_manifold`)."""
+    fmesh = flex_mesh.mesh if isinstance(flex_mesh, PreparedFlexspline) else flex_mesh
+    base = flex_manifold if flex_manifold is not None else _manifold(fmesh, "flexspline mesh")
+    rigid = (rigid_manifold if rigid_manifold is not None
+             else _manifold(rigid_mesh, "rigid gear mesh"))
+    th = float(theta_rad)
+    at = f"flexspline mesh deformed at {math.degrees(th):.6g} deg"
+    warped = _checked(lambda: base.warp_batch(lambda x: deform_vertices(design, th, x)), at)
+    o = _checked(lambda: warped ^ rigid, f"{at}: intersection with the rigid gear mesh")
+    deformed = _from_manifold(warped)
+    if o.is_empty() or o.volume() <= EMPTY_VOLUME_MM3:
+        return deformed, empty_mesh()
+    return deformed, _from_manifold(o)

@@ -1,5 +1,6 @@
 """The interference check's verdict: one case per wave-generator angle and axial section,
-from the 2D and (where sampled) the 3D engine; ``check.json`` and JUnit XML (no file I/O).
+from the 2D and (where sampled) the 3D engine; ``check.json``'s data and JUnit XML (no file
+I/O: :mod:`hd_cad.check.write` writes them).
 
 A case fails when its 2D penetration exceeds ``check.penetration_threshold_mm``, when its
 3D overlap volume (the section's slab) exceeds ``check.overlap_volume_threshold_mm3``, or
@@ -11,13 +12,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 from xml.etree import ElementTree as ET
 
 import numpy as np
 
 from hd_cad.design import CheckSettings
 from hd_cad.check.engine2d import Check2D
+
+if TYPE_CHECKING:                                  # pragma: no cover - typing only
+    from hd_cad.check.engine3d import Check3D
+    from hd_cad.check.run import CheckMeshes
 
 
 @dataclass(frozen=True)
@@ -43,8 +48,34 @@ class Case:
 
 
 @dataclass(frozen=True)
+class WorstPose:
+    """The case with the least clearance (the deepest 2D penetration when the parts
+    collide): its wave-generator angle, section, flexspline tooth and figures; the 3D
+    overlap volume of the whole pose (all sections) where the 3D engine ran there."""
+
+    angle_deg: float
+    z_mm: float
+    tooth: int
+    min_clearance_mm: float
+    penetration_mm: float
+    overlap_volume_mm3: float | None
+    case: Case = field(repr=False)
+
+
+@dataclass(frozen=True)
 class CheckReport:
-    """All cases, the settings and where the parts came from."""
+    """The check's result (:func:`hd_cad.check.run.check`): all cases, the verdict, the
+    settings, where the parts came from, timings, mesh figures and the meshes.
+
+    ``cases``: one per angle and section; ``failed`` / ``passed``: the verdict; ``worst``:
+    the least-clearance pose; ``parts_source``: check.json's ``parts``;
+    ``parts_provenance``: the ``--parts`` folder's :meth:`PartsCheck.to_dict
+    <hd_cad.io.provenance.PartsCheck.to_dict>` (None without one); ``seconds_2d`` /
+    ``seconds_3d``: wall time of the engines (3D with meshing; None without 3D angles);
+    ``mesh_info``: tolerance, triangles, per-angle time; ``check_2d`` / ``check_3d``: the
+    engines' arrays; ``rigid_section``: the design's rigid section the 2D engine used;
+    ``meshes``: the parts' meshes as ``trimesh.Trimesh`` and the poses' (None without 3D
+    angles): see :class:`hd_cad.check.run.CheckMeshes` and :meth:`worst_pose_meshes`."""
 
     settings: CheckSettings
     cases: tuple[Case, ...] = field(repr=False)
@@ -53,6 +84,11 @@ class CheckReport:
     seconds_2d: float
     seconds_3d: float | None
     mesh_info: dict[str, Any] = field(default_factory=dict)
+    parts_provenance: dict[str, Any] | None = field(default=None, repr=False)
+    check_2d: Check2D | None = field(default=None, repr=False, compare=False)
+    check_3d: "Check3D | None" = field(default=None, repr=False, compare=False)
+    rigid_section: Any = field(default=None, repr=False, compare=False)
+    meshes: "CheckMeshes | None" = field(default=None, repr=False, compare=False)
 
     @property
     def failed(self) -> tuple[Case, ...]:
@@ -62,9 +98,44 @@ class CheckReport:
     def passed(self) -> bool:
         return not self.failed
 
-    def worst(self) -> dict[str, Any]:
-        """The deepest 2D penetration (else the least clearance), the largest 3D volume,
-        and the fewest and most teeth in contact."""
+    @property
+    def worst(self) -> WorstPose:
+        """The least-clearance case (what the summary line and check_worst_pose.png show)."""
+        c = min(self.cases, key=lambda c: c.min_clearance_mm)
+        return WorstPose(angle_deg=c.angle_deg, z_mm=c.z_mm, tooth=c.worst_tooth,
+                         min_clearance_mm=c.min_clearance_mm, penetration_mm=c.penetration_mm,
+                         overlap_volume_mm3=self.overlap_volume_at(c.angle_deg), case=c)
+
+    def overlap_volume_at(self, angle_deg: float) -> float | None:
+        """The 3D overlap volume (mm^3, all sections) at one of the 3D angles, else None."""
+        vols = [c.overlap_volume_mm3 for c in self.cases
+                if c.angle_deg == angle_deg and c.overlap_volume_mm3 is not None]
+        return float(sum(vols)) if vols else None
+
+    @property
+    def mesh_pose_deg(self) -> float:
+        """The pose the report's meshes show (:meth:`worst_pose_meshes`, ``--save-overlaps``):
+        the 3D angle with the largest overlap volume when the 3D engine found one, else the
+        least-clearance pose :attr:`worst`."""
+        with3d = [c for c in self.cases if c.overlap_volume_mm3 is not None]
+        if with3d:
+            angles = sorted({c.angle_deg for c in with3d})
+            vols = [self.overlap_volume_at(a) for a in angles]
+            i = int(np.argmax(vols))
+            if vols[i] > 0.0:
+                return angles[i]
+        return self.worst.angle_deg
+
+    def worst_pose_meshes(self):
+        """The meshes at :attr:`mesh_pose_deg` (a :class:`hd_cad.check.run.PoseMeshes`:
+        ``deformed_flexspline``, ``rigid_gear``, ``overlap`` as ``trimesh.Trimesh``; the
+        overlap empty when there is none), or None when the check ran no 3D angles. Costs
+        one warp and one boolean the first time."""
+        return None if self.meshes is None else self.meshes.at(self.mesh_pose_deg)
+
+    def worst_summary(self) -> dict[str, Any]:
+        """check.json's ``worst``: the deepest 2D penetration (else the least clearance),
+        the largest 3D volume, and the fewest and most teeth in contact."""
         cs = self.cases
         by_clear = min(cs, key=lambda c: c.min_clearance_mm)
         out = {"least_clearance": _case_dict(by_clear),
@@ -88,8 +159,10 @@ class CheckReport:
             "seconds_2d": self.seconds_2d,
             "seconds_3d": self.seconds_3d,
             "mesh": self.mesh_info,
-            "worst": self.worst(),
+            "worst": self.worst_summary(),
             "cases": [_case_dict(c) for c in self.cases],
+            **({} if self.parts_provenance is None
+               else {"parts_provenance": self.parts_provenance}),
         }
 
     def junit_xml(self, suite: str = "hd-cad check") -> str:

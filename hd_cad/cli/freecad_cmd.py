@@ -26,20 +26,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def write_macro(stage, design, metrics, *, folder: str | None, step_dir: str | None = None,
-                source: str | None = None) -> str:
-    """Fill the macro and write it into the staging folder; returns its file name."""
-    from hd_cad.io.freecad_macro import render_macro
-    text = render_macro(design, metrics, folder=folder, step_dir=step_dir, source=source)
-    stage.write_text(MACRO_NAME, text)
-    return MACRO_NAME
-
-
 def cmd(args) -> int:
     """Write ``import_drive.FCMacro`` into ``--out``; exit code 0 (errors raise HdCadError)."""
     from hd_cad import api
     from hd_cad.io.design_file import load_design
-    from hd_cad.cli.output import staged_output
+    from hd_cad.io.freecad_macro import write_macro
+    from hd_cad.io.staging import staged_output
     design = load_design(args.design)
     api.profile(design)
     metrics = api.metrics(design)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from contextlib import contextmanager
 from dataclasses import replace
 from typing import Sequence
 
@@ -118,8 +117,8 @@ def _say(text: str) -> None:
 
 def cmd_conjugate(args) -> int:
     from hd_cad import api
-    from hd_cad.cli.output import staged_output
-    from hd_cad.cli.writers import write_design_outputs
+    from hd_cad.io.staging import staged_output
+    from hd_cad.report.writers import write_design_outputs
     design = _load(args.design)
     api.profile(design)
     with staged_output(args.out) as stage:
@@ -133,8 +132,8 @@ def cmd_conjugate(args) -> int:
 
 def cmd_optimize(args) -> int:
     from hd_cad import api
-    from hd_cad.cli.output import staged_output
-    from hd_cad.cli.writers import write_optimum_outputs
+    from hd_cad.io.staging import staged_output
+    from hd_cad.report.writers import write_optimum_outputs
     design = _with_overrides(_load(args.design), args)
     with staged_output(args.out) as stage:
         result = _optimize(design, args)
@@ -157,8 +156,8 @@ def _metrics_or_none(design):
 def cmd_sensitivity(args) -> int:
     from hd_cad import api
     from hd_cad.optimize.sensitivity import sensitivity
-    from hd_cad.cli.output import staged_output
-    from hd_cad.cli.writers import write_sensitivity_outputs
+    from hd_cad.io.staging import staged_output
+    from hd_cad.report.writers import write_sensitivity_outputs
     design = _load(args.design)
     api.profile(design)
     with staged_output(args.out) as stage:
@@ -169,108 +168,37 @@ def cmd_sensitivity(args) -> int:
     return 0
 
 
-_RUN_STEPS = ("the conjugate profile of the design's tooth", "optimising",
-              "the sensitivity study at the optimum", "building the parts of the optimum",
-              "the interference check of the STEP files just written")
-_RUN_FOLDERS = ("design/", "optimum/", "sensitivity/", "parts/", "check/")
-
-
-class _RunSteps:
-    """Numbered progress lines for ``run``; a step's bad input names the step and what the
-    finished steps left in ``--out``."""
-
-    def __init__(self, stage, out: str):
-        self.stage, self.out, self.done = stage, out, 0
-
-    @contextmanager
-    def step(self, detail: str = ""):
-        k = self.done
-        _say(f"hd-cad run: {k + 1}/{len(_RUN_STEPS)} {_RUN_STEPS[k]}{detail}")
-        try:
-            yield
-        except HdCadError as err:
-            kept = (f"the results of steps 1-{k} are kept in {self.out}: "
-                    f"{', '.join(_RUN_FOLDERS[:k])}" if k else "nothing was written")
-            raise type(err)(f"step {k + 1}/{len(_RUN_STEPS)} ({_RUN_STEPS[k]}) failed: {err}"
-                            f" ({kept})") from err
-        self.done += 1
-        self.stage.keep()
-
-
 def cmd_run(args) -> int:
     from hd_cad import api
-    from hd_cad.report.run_report import run_report
-    from hd_cad.optimize.sensitivity import sensitivity
-    from hd_cad.cli.output import staged_output
-    from hd_cad.cli.writers import (write_design_outputs, write_json_summary, write_optimum_outputs,
-                          write_sensitivity_outputs)
+    from hd_cad.check.write import summary_line
     design = _with_overrides(_load(args.design), args)
-    api.profile(design)
-    with staged_output(args.out) as stage:
-        steps = _RunSteps(stage, args.out)
-        with steps.step():
-            points = api.conjugate(design)
-            m = api.metrics(design, points)
-            write_design_outputs(stage, design, points, m, prefix="design/")
-        with steps.step(f" ({args.method or design.optimizer.method})"):
-            result = _optimize(design, args)
-            best = api.optimized_design(design, result)
-            best_points = api.conjugate(best)
-            best_m = api.metrics(best, best_points)
-            write_optimum_outputs(stage, design, best, result, best_m, prefix="optimum/")
-            write_design_outputs(stage, best, best_points, best_m, prefix="optimum/")
-        with steps.step():
-            sens = sensitivity(best)
-            write_sensitivity_outputs(stage, sens, prefix="sensitivity/")
-        with steps.step():
-            summary = build_cmd.run(build_cmd.default_args(), _Prefixed(stage, "parts/"),
-                                    best, log=_say)
-            write_json_summary(stage, "parts/build.json", summary)
-        with steps.step():
-            check = check_cmd.run_check(best, _Prefixed(stage, "check/"),
-                                        parts_dir=stage.root / "parts",
-                                        parts_label="STEP files in parts/", log=_say,
-                                        progress=_progress(args))
-        stage.write_text("report.md", run_report(design, points, m, result, best, best_points,
-                                                 best_m, sens, summary,
-                                                 check_cmd.summary_line(check)))
-    print(f"design tooth: T = {m.T:.4e} mm; optimum: T = {best_m.T:.4e} mm "
-          f"({result.method}, {result.nfev} evaluations, {result.wall_s:.1f} s); "
-          f"{check_cmd.summary_line(check)}; report: {args.out}/report.md")
-    return EXIT_OK if check.passed else EXIT_INTERFERENCE
+    result = api.run(design, args.out, method=args.method, seed=args.seed,
+                     workers=args.workers, dask_address=args.dask, progress=_progress(args),
+                     log=_say)
+    o = result.optimum
+    print(f"design tooth: T = {result.metrics.T:.4e} mm; optimum: T = "
+          f"{result.best_metrics.T:.4e} mm ({o.method}, {o.nfev} evaluations, "
+          f"{o.wall_s:.1f} s); {summary_line(result.check)}; report: {args.out}/report.md")
+    return EXIT_OK if result.passed else EXIT_INTERFERENCE
 
 
 def cmd_build(args) -> int:
+    import os
     from hd_cad import api
-    from hd_cad.cli.output import staged_output
-    from hd_cad.cli.writers import write_json_summary
+    from hd_cad.cad.build import export
+    from hd_cad.io.staging import staged_output
+    from hd_cad.report.writers import write_json_summary
     design = _load(args.design)
     api.profile(design)
     with staged_output(args.out) as stage:
-        summary = build_cmd.run(args, stage, design, log=_say)
+        built = api.build(design, args.parts, log=_say)
+        summary = export(built, stage, args.formats, stl_tolerance_mm=args.stl_tolerance,
+                         macro_folder=os.path.abspath(args.out), macro_source=args.design,
+                         log=_say)
         write_json_summary(stage, "build.json", summary)
     names = ", ".join(sorted(summary["parts"]))
     print(f"built {names}; wrote {', '.join(args.formats)} files into {args.out}")
     return 0
-
-
-class _Prefixed:
-    """A staging folder seen through a subfolder prefix (``run``'s ``parts/``, ``check/``)."""
-
-    def __init__(self, stage, prefix: str):
-        self.stage, self.prefix = stage, prefix
-
-    def path(self, name: str):
-        return self.stage.path(self.prefix + name)
-
-    def write_text(self, name: str, text: str) -> None:
-        self.stage.write_text(self.prefix + name, text)
-
-    def write_json(self, name: str, data) -> None:
-        self.stage.write_json(self.prefix + name, data)
-
-    def save_figure(self, name: str, fig) -> None:
-        self.stage.save_figure(self.prefix + name, fig)
 
 
 def _progress(args) -> bool:

@@ -1,14 +1,14 @@
 """The FreeCAD macro that imports a built drive: a packaged template filled with a design.
 
-The template (``hd_cad/templates/freecad/import_drive.FCMacro``) is a FreeCAD macro using only
+The template (``templates/freecad/import_drive.FCMacro``) is a FreeCAD macro using only
 FreeCAD's own modules; :func:`render_macro` fills its ``$name`` placeholders
 (:class:`string.Template`) with Python literals, so no value can break the macro's code. Every
 placeholder is checked at fill time: one without a value, a value without a placeholder, a
 stray ``$`` or a value that has no exact Python literal (NaN, an object) is an
 :class:`~hd_cad.errors.HdCadError` naming it, never a broken macro.
 
-Pure: reads nothing but the packaged template (through :mod:`importlib.resources`) and writes
-nothing. Lengths in mm, angles in degrees.
+Pure but for :func:`write_macro`: reads nothing but the packaged template (through
+:mod:`importlib.resources`). Lengths in mm, angles in degrees.
 """
 
 from __future__ import annotations
@@ -204,3 +204,11 @@ def render_macro(design: Design, metrics: Metrics, *, folder: str | None = None,
     """The filled FreeCAD macro for ``design`` with its ``metrics`` (see :func:`macro_values`)."""
     values = macro_values(design, metrics, folder=folder, step_dir=step_dir, source=source)
     return fill(template_text(), values)
+
+
+def write_macro(stage, design: "Design", metrics: "Metrics", *, folder: str | None,
+                step_dir: str | None = None, source: str | None = None) -> str:
+    """Fill the macro and write it into the staging folder ``stage``; returns its name."""
+    stage.write_text(MACRO_NAME, render_macro(design, metrics, folder=folder,
+                                              step_dir=step_dir, source=source))
+    return MACRO_NAME

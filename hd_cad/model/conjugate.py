@@ -1,4 +1,4 @@
-"""Conjugate rigid-gear profile by envelope theory (model.md section 4).
+"""Conjugate rigid-gear profile by envelope theory (docs/model.md section 4).
 
 For each flank sample s, every root phi in [-pi/2, pi/2] of the meshing function is found by
 a scan and a safeguarded Newton refinement. Roots are numbered into branches 1-6 (odd: the

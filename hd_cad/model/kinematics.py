@@ -1,7 +1,7 @@
 """Placing the flexspline tooth in the rigid-gear frame X2O2Y2, and the meshing function.
 
 (x2, y2) = R(psi) (x1, y1) + rho (sin beta, cos beta), with R(psi) the paper's matrix,
-beta = (z2 - z1) phi / z2 + nu / r_m and psi = mu + beta (model.md section 3).
+beta = (z2 - z1) phi / z2 + nu / r_m and psi = mu + beta (docs/model.md section 3).
 
 The meshing function f = dx2/dphi dy2/ds - dy2/dphi dx2/ds reduces, for a unit tangent
 t = (x1', y1') of the arc-length parametrised flank, to

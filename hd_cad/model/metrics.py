@@ -1,4 +1,4 @@
-"""The paper's objective T and the polynomial-free metrics beside it (model.md section 5).
+"""The paper's objective T and the polynomial-free metrics beside it (docs/model.md section 5).
 
 Pure functions on branch point arrays (x2, y2 in mm, frame 2). Profile 2 (the convex arc's
 exit-side branch) and profile 5 (the concave arc's branch near the major axis) are compared
@@ -174,3 +174,22 @@ def dual_conjugate_metrics(b2: dict, b5: dict, degree: int = 4, n_points: int = 
         dual_phi2_deg=ph2, dual_phi5_deg=ph5,
         real_fraction_2=float(np.mean(real2)), real_fraction_5=float(np.mean(real5)),
     )
+
+
+def branch_arrays(points, branch: int) -> dict:
+    """One branch of :class:`~hd_cad.model.conjugate.ConjugatePoints` as arrays ``x, y``
+    (mm), ``phi`` (rad) and ``real``, ordered by s."""
+    b = points.select(branch)
+    return dict(x=b.x2_mm, y=b.y2_mm, phi=b.phi_rad, real=b.real)
+
+
+def design_metrics(design, points=None) -> Metrics:
+    """T, T_ave and the polynomial-free metrics of profiles 2 and 5 of ``design`` (its
+    conjugate points solved when ``points`` is None)."""
+    if points is None:
+        from hd_cad.model.conjugate import solve
+        points = solve(design)
+    o = design.objective
+    return dual_conjugate_metrics(branch_arrays(points, 2), branch_arrays(points, 5),
+                                  degree=o.degree, n_points=o.n_points,
+                                  gap_tolerance_mm=o.gap_tolerance_mm)

@@ -141,7 +141,7 @@ class FastObjective:
         # steps the last one is ~1e-10 rad, so the points agree with the accurate solver's to
         # ~1e-12 mm. One step (~1e-9 mm off) is not enough: T's common-domain edges turn
         # nanometre shifts into percent changes of T at some designs (4.5 % seen at a GA
-        # optimum), so the default pays ~0.08 ms per evaluation for the second step.
+        # optimum), so the default pays for the second step (benchmarks/bench_objective.py).
         dphi = new - phi
         c, s = np.cos(p.psi), np.sin(p.psi)
         ax, ay = p.psi_d * y1 + p.u, -p.psi_d * x1 + p.v

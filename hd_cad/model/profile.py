@@ -1,4 +1,4 @@
-"""The double-circular-arc flexspline tooth in its own frame X1O1Y1 (model.md sections 1-2).
+"""The double-circular-arc flexspline tooth in its own frame X1O1Y1 (docs/model.md sections 1-2).
 
 Origin on the neutral line, Y1 outward along the tooth centre line. The right flank runs from
 the tip point A (arc length s = 0) over the convex arc AB, the common tangent BC and the
@@ -80,7 +80,7 @@ def half_thickness_mm(module_mm: float, K, K_definition: str = "slot/tooth"):
 
 def derive(gear: GearData, rho_a, rho_f, gamma_rad, h_l1, h_l2, K,
            K_definition: str = "slot/tooth") -> ToothGeometry:
-    """All derived tooth quantities (model.md section 2), broadcasting over the inputs.
+    """All derived tooth quantities (docs/model.md section 2), broadcasting over the inputs.
 
     No validity check here: arcsine arguments are clipped to [-1, 1]. Use
     :func:`violations` (population) or :func:`tooth_geometry` (one design, raises).

@@ -1,4 +1,4 @@
-"""Wave generators behind one interface (model.md section 3).
+"""Wave generators behind one interface (docs/model.md section 3).
 
 A wave generator maps the undeformed angular position ``phi`` (rad, from the major axis) of
 a point of the neutral line to its polar radius ``rho`` (mm), tangential displacement ``nu``

@@ -1,4 +1,4 @@
-"""Optimising the six tooth variables (model.md section 6).
+"""Optimising the six tooth variables (docs/model.md section 6).
 
 Three methods share one objective (:class:`hd_cad.model.objective.FastObjective`, penalised T in mm)
 and one evaluator (serial, processes or Dask):

@@ -1,4 +1,4 @@
-"""Single-parameter sensitivity study and the tolerance table (model.md section 6).
+"""Single-parameter sensitivity study and the tolerance table (docs/model.md section 6).
 
 Each of the six variables is swept around a centre design with the other five fixed; T is
 the fast objective (same discretisation as the accurate solver). The tolerance range of a

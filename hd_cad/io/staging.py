@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -21,6 +22,23 @@ from pathlib import Path
 from typing import Iterator
 
 from hd_cad.errors import HdCadError, OutputError
+
+
+def json_safe(value):
+    """JSON-safe: NaN and infinities become None, tuples lists, numpy scalars Python ones."""
+    import numpy as np
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
 
 
 class Staging:
@@ -59,6 +77,36 @@ class Staging:
 
     def save_figure(self, name: str, fig, dpi: int = 150) -> None:
         fig.savefig(self.path(name), dpi=dpi)
+
+    def sub(self, prefix: str) -> "Prefixed":
+        """This staging folder seen through a subfolder ``prefix`` (e.g. ``"parts/"``)."""
+        return Prefixed(self, prefix)
+
+
+class Prefixed:
+    """A staging folder seen through a subfolder prefix (``run``'s ``parts/``, ``check/``)."""
+
+    def __init__(self, stage: Staging, prefix: str):
+        self.stage, self.prefix = stage, prefix
+
+    @property
+    def root(self) -> Path:
+        return self.stage.root / self.prefix
+
+    def path(self, name: str) -> Path:
+        return self.stage.path(self.prefix + name)
+
+    def write_text(self, name: str, text: str) -> None:
+        self.stage.write_text(self.prefix + name, text)
+
+    def write_json(self, name: str, data) -> None:
+        self.stage.write_json(self.prefix + name, data)
+
+    def write_csv(self, name: str, header: list[str], rows) -> None:
+        self.stage.write_csv(self.prefix + name, header, rows)
+
+    def save_figure(self, name: str, fig, dpi: int = 150) -> None:
+        self.stage.save_figure(self.prefix + name, fig, dpi=dpi)
 
 
 def _check_out_dir(out: Path) -> None:

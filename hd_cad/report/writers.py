@@ -4,33 +4,15 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from hd_cad.io.design_file import design_to_toml
-from hd_cad.model.conjugate import ConjugatePoints
 from hd_cad.design import VARIABLES, Design
+from hd_cad.io.design_file import design_to_toml
+from hd_cad.io.staging import Staging, json_safe
+from hd_cad.model.conjugate import ConjugatePoints
 from hd_cad.model.metrics import Metrics
-from hd_cad.optimize.optimizers import OptimizationResult
 from hd_cad.model.profile import SEGMENTS, tooth_geometry
-from hd_cad.report.run_report import branch_rows
+from hd_cad.optimize.optimizers import OptimizationResult
 from hd_cad.optimize.sensitivity import SensitivityResult
-from hd_cad.cli.output import Staging
-
-
-def _clean(value):
-    """JSON-safe: NaN and infinities become None, tuples lists, numpy scalars floats."""
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, (np.floating, float)):
-        v = float(value)
-        return v if math.isfinite(v) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
+from hd_cad.report.run_report import branch_rows
 
 
 def _plot(stage: Staging, name: str, make) -> None:
@@ -55,7 +37,7 @@ def write_design_outputs(stage: Staging, design: Design, points: ConjugatePoints
     data["tooth"] = {n: getattr(design.tooth, n) for n in VARIABLES}
     data["wave_generator"] = {"type": design.wave_generator.type,
                               "deformation_coefficient": design.wave_generator.deformation_coefficient}
-    stage.write_json(prefix + "metrics.json", _clean(data))
+    stage.write_json(prefix + "metrics.json", json_safe(data))
     geometry = tooth_geometry(design.gear, design.tooth)
     _plot(stage, prefix + "profile.png", lambda: plots.plot_profile(geometry, design))
     _plot(stage, prefix + "conjugate.png", lambda: plots.plot_conjugate(points, design, metrics))
@@ -77,7 +59,7 @@ def write_optimum_outputs(stage: Staging, design: Design, optimum: Design,
         data["metrics"] = metrics.to_dict()
     data["history_T"] = list(result.history_T)
     data["settings"] = result.settings
-    stage.write_json(prefix + "optimum.json", _clean(data))
+    stage.write_json(prefix + "optimum.json", json_safe(data))
     stage.write_text(prefix + "optimum.toml",
                      "# hd-cad optimize: the input design with the optimum tooth\n"
                      + design_to_toml(optimum))
@@ -97,7 +79,7 @@ def write_sensitivity_outputs(stage: Staging, sens: SensitivityResult, prefix: s
                      for s in sens.sweeps for v, t in zip(s.values, s.T)))
     data = sens.to_dict()
     data["table"] = sens.table()
-    stage.write_json(prefix + "sensitivity.json", _clean(data))
+    stage.write_json(prefix + "sensitivity.json", json_safe(data))
     table = sens.table()
     stage.write_csv(prefix + "tolerance_table.csv", list(table[0].keys()),
                     ([("" if v is None else v) for v in row.values()] for row in table))
@@ -106,4 +88,4 @@ def write_sensitivity_outputs(stage: Staging, sens: SensitivityResult, prefix: s
 
 def write_json_summary(stage: Staging, name: str, data: dict) -> None:
     """Any summary dict as JSON (NaN and infinities become null)."""
-    stage.write_json(name, _clean(data))
+    stage.write_json(name, json_safe(data))

@@ -1,0 +1,177 @@
+"""The drive's parts as solids (:func:`build`) and as files (:func:`export`).
+
+:func:`build` returns the solids with their transverse sections, volumes (the kernel's and
+the exact one from the section's area) and deviations, writing nothing; :func:`export` writes
+STEP, STL and DXF files, ``parts.json`` (what they were built from, read by
+``hd-cad check --parts``) and the FreeCAD macro into a staging folder
+(:mod:`hd_cad.io.staging`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+from hd_cad.design import Design
+
+PARTS: tuple[str, ...] = ("flexspline", "rigid_gear", "wave_generator")
+FORMATS: tuple[str, ...] = ("step", "stl", "dxf")
+#: STL chord tolerance (mm, absolute) unless told otherwise.
+STL_TOLERANCE_MM = 0.01
+
+
+@dataclass(frozen=True)
+class PartBuild:
+    """One built part: its whole transverse section (the DXF outline), the build123d solid
+    and what was measured of it (``info``: section area mm^2, exact and kernel volumes mm^3
+    and their relative error, deviations of fitted curves mm, radii mm, build time s)."""
+
+    name: str
+    section: Any = field(repr=False)
+    solid: Any = field(repr=False)
+    info: Mapping[str, Any]
+
+    @property
+    def volume_mm3(self) -> float:
+        return float(self.info["volume_mm3"])
+
+    @property
+    def expected_volume_mm3(self) -> float:
+        return float(self.info["expected_volume_mm3"])
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    """The parts of one design; ``points``: the design's conjugate points where the rigid
+    gear needed them (the FreeCAD macro's metrics reuse them)."""
+
+    design: Design = field(repr=False)
+    parts: Mapping[str, PartBuild]
+    points: Any = field(default=None, repr=False)
+
+
+def _no_log(text: str) -> None:
+    pass
+
+
+def build(design: Design, parts: tuple[str, ...] = PARTS, *, points=None,
+          log: Callable[[str], None] | None = None) -> BuildResult:
+    """Build the requested ``parts`` of ``design`` (names from :data:`PARTS`).
+
+    ``points``: the design's conjugate points if already solved (the rigid gear needs them).
+    Raises HdCadError (bad design) or CadError (the kernel failed)."""
+    from hd_cad.cad import inspect
+    from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
+    from hd_cad.model.profile import tooth_geometry
+    from hd_cad.sections.cam import cam_outline
+    from hd_cad.sections.flexspline import ring_section
+    from hd_cad.sections.rigid import rigid_gear_section
+    from hd_cad.sections.volumes import expected_volume_mm3
+
+    log = log or _no_log
+    unknown = [p for p in parts if p not in PARTS]
+    if unknown or not parts:
+        from hd_cad.errors import OptionError
+        raise OptionError(f"parts {list(parts)!r}: each must be one of {', '.join(PARTS)}")
+    if "rigid_gear" in parts and points is None:
+        from hd_cad.model.conjugate import solve
+        points = solve(design)
+    out: dict[str, PartBuild] = {}
+    for name in parts:
+        t0 = time.perf_counter()
+        if name == "flexspline":
+            whole = ring_section(design.gear, tooth_geometry(design.gear, design.tooth))
+            solid = flexspline_solid(design)
+            info: dict[str, Any] = {"kind": design.flexspline.kind}
+        elif name == "rigid_gear":
+            rs = rigid_gear_section(design, points=points)
+            whole = rs.section
+            solid = rigid_gear_solid(design, section=rs)
+            info = dict(worst_flank_deviation_mm=rs.worst_deviation_mm,
+                        worst_conjugate_deviation_mm=rs.worst_conjugate_deviation_mm,
+                        flank=rs.spec.flank, backlash_mm=rs.spec.backlash_mm,
+                        tip_radius_mm=rs.tip_radius_mm, root_radius_mm=rs.root_radius_mm,
+                        outer_radius_mm=rs.outer_radius_mm)
+        else:
+            cam = cam_outline(design, design.wave_generator.bearing_radial_thickness_mm)
+            whole = cam.section
+            solid = wave_generator_cam_solid(design, outline=cam)
+            info = dict(worst_outline_deviation_mm=cam.worst_deviation_mm,
+                        major_radius_mm=cam.major_radius_mm, minor_radius_mm=cam.minor_radius_mm,
+                        offset_from_neutral_line_mm=cam.offset_mm)
+        area = whole.area()
+        info.update(section_area_mm2=area, expected_volume_mm3=expected_volume_mm3(
+            design, name, solid_section_area=area), build_s=time.perf_counter() - t0)
+        info["volume_mm3"] = inspect.volume(solid.wrapped)
+        info["volume_rel_error"] = info["volume_mm3"] / info["expected_volume_mm3"] - 1.0
+        log(f"hd-cad build: {name} built ({info['build_s']:.2f} s)")
+        out[name] = PartBuild(name=name, section=whole, solid=solid, info=info)
+    return BuildResult(design=design, parts=out, points=points)
+
+
+def export(result: BuildResult, stage, formats: tuple[str, ...] = FORMATS, *,
+           stl_tolerance_mm: float = STL_TOLERANCE_MM, macro_folder: str | None = None,
+           macro_source: str | None = None, log: Callable[[str], None] | None = None) -> dict:
+    """Write ``result``'s parts into the staging folder ``stage`` as ``formats``, with
+    ``parts.json`` and, when all three parts go out as STEP, the FreeCAD macro.
+
+    ``macro_folder``/``macro_source``: the folder and design file the macro names. Returns
+    the build summary (``build.json``'s content)."""
+    from hd_cad import __version__
+    from hd_cad.cad.export import export_assembly_step, export_step, export_stl
+    from hd_cad.io.dxf import section_to_dxf
+    from hd_cad.io.provenance import SIDECAR, design_fingerprint, parts_record
+
+    log = log or _no_log
+    design, built = result.design, result.parts
+    design_sha = design_fingerprint(design)["sha256"]
+    summary: dict[str, Any] = {"stl_tolerance_mm": stl_tolerance_mm, "formats": list(formats),
+                               "design_sha256": design_sha, "parts": {}}
+    written: dict[str, object] = {}     # file name -> path, for parts.json
+
+    def out(name: str):
+        written[name] = stage.path(name)
+        return written[name]
+
+    def header(what: str) -> list[str]:     # the STEP FILE_DESCRIPTION, for people
+        return [f"hd_cad {__version__}: {what}", "built from the design with sha256",
+                design_sha, f"(see {SIDECAR} beside this file)"]
+
+    for name, part in built.items():
+        info = dict(part.info)
+        t0 = time.perf_counter()
+        if "step" in formats:
+            export_step(part.solid, out(f"{name}.step"), name, description=header(name))
+        if "stl" in formats:
+            export_stl(part.solid, out(f"{name}.stl"), stl_tolerance_mm)
+        info["write_s"] = time.perf_counter() - t0
+        summary["parts"][name] = info
+    if "step" in formats and len(built) > 1:
+        export_assembly_step({n: p.solid for n, p in built.items()}, out("assembly.step"),
+                             description=header("assembly"))
+    if "dxf" in formats:   # the whole outlines, without the sector cuts
+        summary["dxf_entities"] = section_to_dxf({n: p.section for n, p in built.items()},
+                                                 out("profiles.dxf"))
+    # what the files were built from, read by hd-cad check --parts (hd_cad.io.provenance)
+    stage.write_json(SIDECAR, parts_record(design, written))
+    if "step" in formats and set(built) == set(PARTS):   # the macro needs all three
+        summary["freecad_macro"] = _write_freecad_macro(stage, result, macro_folder,
+                                                        macro_source, log)
+    return summary
+
+
+def _write_freecad_macro(stage, result: BuildResult, folder, source, log) -> str | None:
+    """Write the FreeCAD macro beside the STEP files; None (and a log line) if the design's
+    metrics cannot be computed."""
+    from hd_cad.errors import HdCadError
+    from hd_cad.io.freecad_macro import write_macro
+    from hd_cad.model.metrics import design_metrics
+    try:
+        metrics = design_metrics(result.design, result.points)
+    except HdCadError as err:
+        log(f"hd-cad build: FreeCAD macro not written: {err}")
+        return None
+    name = write_macro(stage, result.design, metrics, source=source, folder=folder)
+    log(f"hd-cad build: FreeCAD macro {name} written beside the STEP files")
+    return name
