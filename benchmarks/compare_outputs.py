@@ -4,7 +4,7 @@
 
 Lists the files only one folder has; compares JSON numbers (to ``--rel``, keys that hold
 timings, paths or versions ignored), CSV and TOML text exactly, STEP files without their
-header (its timestamp and names), STL, DXF and FCMacro files with lines that carry paths or
+header (its timestamp and names), JUnit XML without its times, STL and FCMacro files with lines that carry paths or
 times dropped, DXF files by their ENTITIES section, and PNG files by their pixels. Prints one line per file and exits 1 if any
 differs.
 """
@@ -97,6 +97,10 @@ def compare(before: Path, after: Path, rel: float) -> list[tuple[str, str]]:
             out.append((name, "same entities" if same else "differs (entities)"))
         elif suffix in (".step", ".stp"):
             out.append((name, "same body" if _step_body(a) == _step_body(b) else "differs"))
+        elif suffix == ".xml":         # JUnit: the times differ from run to run
+            strip = re.compile(r'\s(time|timestamp)="[^"]*"')
+            same = [strip.sub("", x) for x in _lines(a)] == [strip.sub("", x) for x in _lines(b)]
+            out.append((name, "same but times" if same else "differs"))
         else:
             same = _lines(a, paths) == _lines(b, paths)
             out.append((name, "same" if same else "differs"))
