@@ -19,25 +19,24 @@ import math
 import os
 import tomllib
 from dataclasses import dataclass
-from importlib.resources import files
 from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from hd_cad.design import (
+    CONING_MODELS,
+    FLANK_KINDS,
+    FLEXSPLINE_KINDS,
+    K_DEFINITIONS,
     MAX_CHECK_ANGLES,
     MAX_CHECK_ANGLES_3D,
     MAX_CHECK_SECTIONS,
-    FLANK_KINDS,
-    CONING_MODELS,
-    FLEXSPLINE_KINDS,
-    CheckSettings,
-    FlexsplineSpec,
-    K_DEFINITIONS,
     METHODS,
     WAVE_TYPES,
     Bounds,
+    CheckSettings,
     Design,
+    FlexsplineSpec,
     GearData,
     ObjectiveSettings,
     OptimizerSettings,
@@ -47,6 +46,7 @@ from hd_cad.design import (
     WaveGeneratorSpec,
 )
 from hd_cad.errors import DesignFileError
+from hd_cad.io.templates import templates_dir
 
 __all__ = [
     "load_design",
@@ -360,8 +360,8 @@ def _check_across(design: Design, source: str) -> None:
         design.rigid_gear.check()
         design.check.check(g)
         if design.flexspline.kind == "cup":
-            from hd_cad.sections.cup import cup_dimensions
             from hd_cad.errors import NotAToothError
+            from hd_cad.sections.cup import cup_dimensions
             try:
                 cup_dimensions(design)
             except NotAToothError:       # the tooth is checked by the profile, later
@@ -394,7 +394,7 @@ _BOM = b"\xef\xbb\xbf"
 
 def default_design_path() -> Traversable:
     """The packaged paper-case design file (``hd_cad.templates/designs/paper_case.toml``)."""
-    return files("hd_cad.templates") / "designs" / "paper_case.toml"
+    return templates_dir() / "designs" / "paper_case.toml"
 
 
 def load_default_design() -> Design:

@@ -18,7 +18,15 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from hd_cad.errors import OutputError
-from hd_cad.sections.primitives import Arc, BSpline, Circle, Line, Loop, Primitive, Section
+from hd_cad.sections.primitives import (
+    Arc,
+    BSpline,
+    Circle,
+    Line,
+    Loop,
+    Primitive,
+    Section,
+)
 
 #: DXF $INSUNITS code for millimetres.
 INSUNITS_MM = 4

@@ -17,11 +17,11 @@ import ast
 import math
 import string
 from collections.abc import Mapping
-from importlib.resources import files
 from typing import TYPE_CHECKING
 
 from hd_cad import __version__
 from hd_cad.errors import HdCadError
+from hd_cad.io.templates import templates_dir
 
 if TYPE_CHECKING:
     from hd_cad.design import Design
@@ -48,7 +48,7 @@ class TemplateError(HdCadError):
 
 def template_text(name: str = TEMPLATE_NAME) -> str:
     """The packaged FreeCAD template ``name`` (UTF-8 text)."""
-    entry = files("hd_cad.templates") / "freecad" / name
+    entry = templates_dir() / "freecad" / name
     try:
         return entry.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
