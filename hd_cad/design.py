@@ -28,6 +28,11 @@ MAX_CHECK_SECTIONS = 200
 #: Teeth per flexspline sector when the design leaves the sector count to hd_cad.
 TEETH_PER_SECTOR = 10
 
+def sectors_for(teeth: int) -> int:
+    """The default number of sectors for a ring of ``teeth`` teeth (or tooth spaces)."""
+    return max(1, round(teeth / TEETH_PER_SECTOR))
+
+
 #: Names of the six design variables, in the order the optimiser uses.
 VARIABLES: tuple[str, ...] = ("rho_a_mm", "rho_f_mm", "gamma_deg", "h_l1_mm", "h_l2_mm", "K")
 
@@ -248,9 +253,7 @@ class FlexsplineSpec:
 
     def sector_count(self, z_flexspline: int) -> int:
         """The number of sectors for a flexspline of ``z_flexspline`` teeth."""
-        if self.n_sectors:
-            return self.n_sectors
-        return max(1, round(z_flexspline / TEETH_PER_SECTOR))
+        return self.n_sectors or sectors_for(z_flexspline)
 
     def resolved(self, gear: GearData) -> "FlexsplineSpec":
         """A copy with every 0 replaced by its proportional default (mm)."""

@@ -25,9 +25,6 @@ from hd_cad.sections.primitives import Section
 from hd_cad.model.profile import tooth_geometry
 from hd_cad.cad import inspect, kernel
 
-#: Sectors of the flexspline ring in :func:`flexspline_sections` unless told otherwise.
-DEFAULT_SECTORS = 20
-
 
 def ring_solid(sections: Section | Sequence[Section], width_mm: float, *,
                name: str = "part", check: bool = True) -> Solid:
@@ -70,14 +67,17 @@ def ring_solid(sections: Section | Sequence[Section], width_mm: float, *,
     return solid
 
 
-def flexspline_sections(design: Design, n_sectors: int = DEFAULT_SECTORS) -> list[Section]:
-    """The flexspline ring section: the whole ring (``n_sectors=1``) or its sectors.
+def flexspline_sections(design: Design, n_sectors: int | None = None) -> list[Section]:
+    """The flexspline ring section: the whole ring (``n_sectors=1``) or its sectors
+    (default: the design's count, :meth:`~hd_cad.design.FlexsplineSpec.sector_count`).
 
     Raises:
         NotAToothError: the design's six variables do not describe a tooth.
         CadError: ``n_sectors`` is not between 1 and the tooth count.
     """
     g = tooth_geometry(design.gear, design.tooth)
+    if n_sectors is None:
+        n_sectors = design.flexspline.sector_count(design.gear.z_flexspline)
     if n_sectors == 1:
         return [ring_section(design.gear, g)]
     try:
@@ -115,8 +115,6 @@ def flexspline_solid(design: Design, n_sectors: int | None = None, *,
     from hd_cad.design import FLEXSPLINE_KINDS
     from hd_cad.errors import HdCadError
 
-    if n_sectors is None:
-        n_sectors = design.flexspline.sector_count(design.gear.z_flexspline)
     kind = design.flexspline.kind
     if kind == "ring":
         return ring_solid(flexspline_sections(design, n_sectors), design.gear.face_width_mm,
@@ -178,11 +176,11 @@ def rigid_gear_solid(design: Design, *, n_sectors: int | None = None,
     from hd_cad.sections.rigid import rigid_gear_section
     from hd_cad.sections.rigid_sectors import sector_sections as rigid_sectors
 
-    from hd_cad.design import TEETH_PER_SECTOR
+    from hd_cad.design import sectors_for
 
     rs = section if section is not None else rigid_gear_section(design)
     if n_sectors is None:
-        n_sectors = max(1, round(design.gear.z_rigid / TEETH_PER_SECTOR))
+        n_sectors = sectors_for(design.gear.z_rigid)
     sections = [rs.section] if n_sectors == 1 else rigid_sectors(rs, n_sectors)
     c = rs.spec.chamfer_mm
     width = design.gear.face_width_mm

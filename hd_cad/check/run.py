@@ -98,12 +98,6 @@ class CheckMeshes:
         """The deformed flexspline, the rigid gear and their overlap at ``angle_deg``."""
         return self._get(("pose", float(angle_deg)), lambda: self._pose(float(angle_deg)))
 
-    def deformed_flexspline(self, angle_deg: float):
-        return self.at(angle_deg).deformed_flexspline
-
-    def overlap(self, angle_deg: float):
-        return self.at(angle_deg).overlap
-
     def _get(self, key, make):
         if key not in self._cache:
             self._cache[key] = make()

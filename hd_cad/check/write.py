@@ -41,11 +41,11 @@ def write_check(stage, design, report, *, save_overlaps: bool = False) -> list[s
     from hd_cad.check.plots import plot_check_angles, plot_worst_pose
     from hd_cad.sections.rigid import rigid_gear_section
 
+    if report.check_2d is None:
+        raise ValueError("write_check: the report carries no 2D arrays (not from check())")
     s = report.settings
     stage.write_json("check.json", json_safe(report.to_dict()))
     stage.write_text("junit.xml", report.junit_xml())
-    if report.check_2d is None:
-        raise ValueError("write_check: the report carries no 2D arrays (not from check())")
     stage.save_figure("check_angles.png", plot_check_angles(report.check_2d, s,
                                                             report.check_3d))
     rs = report.rigid_section if report.rigid_section is not None \

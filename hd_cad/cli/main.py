@@ -105,10 +105,9 @@ def _with_overrides(design, args):
 
 
 def _optimize(design, args):
-    from hd_cad.optimize.optimizers import optimize
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
-    return optimize(design, method=args.method, seed=args.seed, workers=args.workers,
-                    dask_address=args.dask, progress=progress)
+    from hd_cad import api
+    return api.optimize(design, method=args.method, seed=args.seed, workers=args.workers,
+                        dask_address=args.dask, progress=_progress(args))
 
 
 def _say(text: str) -> None:
@@ -155,13 +154,12 @@ def _metrics_or_none(design):
 
 def cmd_sensitivity(args) -> int:
     from hd_cad import api
-    from hd_cad.optimize.sensitivity import sensitivity
     from hd_cad.io.staging import staged_output
     from hd_cad.report.writers import write_sensitivity_outputs
     design = _load(args.design)
     api.profile(design)
     with staged_output(args.out) as stage:
-        sens = sensitivity(design)
+        sens = api.sensitivity(design)
         write_sensitivity_outputs(stage, sens)
     print(f"T at the centre {sens.T_center:.4e} mm; wrote {args.out}/sensitivity.csv, "
           f"sensitivity.json, tolerance_table.csv, sensitivity.png")
