@@ -7,7 +7,9 @@ For the paper's ring design and for the same design as a coning cup: the 2D chec
 teeth (``check_2d``, 360 angles x 3 sections by default, overlap areas on), then the 3D
 check at 36 angles with the meshes built once (building the solids, meshing them and
 preparing the flexspline mesh timed apart), the time per angle, the triangle counts and
-the process's peak memory. Targets on this machine: 2D <= 5 s, 3D <= 60 s.
+the process's peak memory. Targets on this machine: 2D <= 5 s, 3D <= 60 s. The cup with
+each ``coning_compensation`` ("none", "rigid", "axial") at ``--cup-sections`` (9):
+2D <= 10 s, 3D <= 30 s.
 
 ``--refine``: on the ring at k = 1.05 (rigid gear made for k = 1, so that it overlaps),
 the overlap volume, triangles and time per angle without refinement, with the cells split
@@ -29,6 +31,7 @@ from hd_cad.cad.mesh import tessellate
 from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid
 from hd_cad.io.design_file import load_default_design
 from hd_cad.check.deformation import deform_xyz
+from hd_cad.check.compensation import section_teeth
 from hd_cad.check.engine2d import check_2d, wave_angles_rad
 from hd_cad.check.engine3d import check_3d, prepare_flexspline, slab_widths_mm
 from hd_cad.check.mesh import Mesh, to_manifold as _manifold
@@ -45,25 +48,33 @@ def _peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_case(name: str, design, rs, rigid_mesh, args) -> None:
+def replace_args(args, **kw):
+    out = argparse.Namespace(**vars(args))
+    for k, v in kw.items():
+        setattr(out, k, v)
+    return out
+
+
+def run_case(name: str, design, rs, rigid_mesh, args, targets=(5.0, 60.0)) -> None:
     print(f"\n== {name}")
     c2, t2 = _timed(lambda: check_2d(design, rs, n_angles=args.angles,
-                                     n_sections=args.sections))
+                                     n_sections=args.sections, teeth=section_teeth(design)))
     print(f"2D: {args.angles} angles x {args.sections} sections x "
-          f"{design.gear.z_flexspline} teeth: {t2:.2f} s (target <= 5 s), "
+          f"{design.gear.z_flexspline} teeth: {t2:.2f} s (target <= {targets[0]:g} s), "
           f"{1e3 * t2 / args.angles:.2f} ms per angle; max penetration "
           f"{c2.penetration_mm.max():.4f} mm, min clearance {c2.min_clearance_mm.min():.4f} mm")
     n_pen = int((c2.clearance_mm < 0.0).sum())
     if n_pen:
         _, t_no = _timed(lambda: check_2d(design, rs, n_angles=args.angles,
-                                          n_sections=args.sections, areas=False))
+                                          n_sections=args.sections, areas=False,
+                                          teeth=section_teeth(design)))
         print(f"    of which overlap areas of the {n_pen} penetrating tooth poses: "
               f"{t2 - t_no:.2f} s (distances alone {t_no:.2f} s; hd-cad check computes "
               "the areas only at its 3D angles)")
     solid, t_build = _timed(lambda: flexspline_solid(design))
     (v, f), t_mesh = _timed(lambda: tessellate(solid, design.check.mesh_tolerance_mm))
     flex = Mesh(v, f)
-    prepared, t_prep = _timed(lambda: prepare_flexspline(design, flex))
+    prepared, t_prep = _timed(lambda: prepare_flexspline(design, flex, z_sections_mm=c2.z_mm))
     print(f"flexspline: built {t_build:.2f} s, meshed {t_mesh:.2f} s ({flex.n_triangles} "
           f"triangles, largest edge angle {flex.max_edge_angle_deg():.3f} deg), prepared "
           f"{t_prep:.2f} s ({prepared.n_triangles} triangles, largest edge angle "
@@ -72,7 +83,7 @@ def run_case(name: str, design, rs, rigid_mesh, args) -> None:
     thetas = wave_angles_rad(args.angles_3d)
     c3, t3 = _timed(lambda: check_3d(design, prepared, rigid_mesh, thetas,
                                      c2.z_mm))
-    print(f"3D: {args.angles_3d} angles: {t3:.2f} s (target <= 60 s), "
+    print(f"3D: {args.angles_3d} angles: {t3:.2f} s (target <= {targets[1]:g} s), "
           f"{c3.seconds_per_angle:.3f} s per angle, setup {c3.setup_seconds:.2f} s; "
           f"flexspline {c3.flex_triangles} / rigid {c3.rigid_triangles} triangles")
     print(f"    overlap volume max {c3.overlap_volume_mm3.max():.4f} mm^3 (threshold "
@@ -139,6 +150,7 @@ def main() -> None:
     ap.add_argument("--sections", type=int, default=3)
     ap.add_argument("--refine", action="store_true")
     ap.add_argument("--convergence", action="store_true")
+    ap.add_argument("--cup-sections", type=int, default=9)
     ap.add_argument("--no-cup", action="store_true")
     args = ap.parse_args()
 
@@ -151,9 +163,25 @@ def main() -> None:
           f"{design.check.mesh_tolerance_mm} mm ({rigid_mesh.n_triangles} triangles)")
     run_case("paper design, ring flexspline (backlash 0.02 mm)", design, rs, rigid_mesh, args)
     if not args.no_cup:
-        cup = replace(design, flexspline=replace(design.flexspline, kind="cup"))
-        run_case("paper design as a coning cup (straight generatrix, k at mid-face; "
-                 "no tooth modification, so it overlaps)", cup, rs, rigid_mesh, args)
+        cup_args = replace_args(args, sections=args.cup_sections)
+        for method, what in (("none", "no compensation, so it overlaps"),
+                             ("rigid", "a rigid gear clearing every station"),
+                             ("axial", "the tooth lowered/thinned along the face")):
+            cup = replace(design, flexspline=replace(design.flexspline, kind="cup",
+                                                     coning_compensation=method))
+            if method == "rigid":
+                c_rs, t_crs = _timed(lambda: rigid_gear_section(cup))
+                c_solid = rigid_gear_solid(cup, section=c_rs)
+                c_mesh = Mesh(*tessellate(c_solid, design.check.mesh_tolerance_mm))
+                print(f"\nrigid gear clearing the cup's stations: section {t_crs:.2f} s")
+            else:
+                c_rs, c_mesh = rs, rigid_mesh
+            if method == "axial":
+                from hd_cad.check.compensation import compensation
+                _, t_comp = _timed(lambda: compensation(cup))
+                print(f"\naxial compensation designed in {t_comp:.2f} s")
+            run_case(f"paper design as a coning cup, coning_compensation = {method!r} "
+                     f"({what})", cup, c_rs, c_mesh, cup_args, targets=(10.0, 30.0))
     if args.refine:
         refine_study(design, rs, rigid_mesh)
     if args.convergence:

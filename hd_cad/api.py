@@ -65,11 +65,11 @@ def optimized_design(design: Design, result: OptimizationResult) -> Design:
 def build(design: Design, parts: tuple[str, ...] | None = None, *, points=None, log=None):
     """The drive's parts as solids (:class:`hd_cad.cad.build.BuildResult`): each part's
     section, build123d solid, kernel and exact volumes (mm^3) and curve deviations (mm).
-    ``parts``: names from ``("flexspline", "rigid_gear", "wave_generator")`` (default all).
-    Writes nothing."""
-    from hd_cad.cad.build import PARTS
+    ``parts``: names from ``("flexspline", "rigid_gear", "wave_generator")`` and, for a
+    pancake drive, ``"dynamic_spline"`` (default: every part of the design's kind,
+    :func:`hd_cad.drive.drive_parts`). Writes nothing."""
     from hd_cad.cad.build import build as build_parts
-    return build_parts(design, tuple(parts) if parts else PARTS, points=points, log=log)
+    return build_parts(design, tuple(parts) if parts else None, points=points, log=log)
 
 
 def export(parts, out_dir, formats: tuple[str, ...] | None = None, *,

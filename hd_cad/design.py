@@ -18,7 +18,9 @@ K_DEFINITIONS: tuple[str, ...] = ("slot/tooth", "tooth/slot")
 METHODS: tuple[str, ...] = ("ga", "de", "nsga2")
 OBJECTIVE_KINDS: tuple[str, ...] = ("T", "deviation")
 FLANK_KINDS: tuple[str, ...] = ("bspline", "biarc")
-FLEXSPLINE_KINDS: tuple[str, ...] = ("ring", "cup")
+FLEXSPLINE_KINDS: tuple[str, ...] = ("ring", "cup", "hat", "pancake")
+#: How a coning flexspline (cup, hat) is made to mesh at every axial section.
+CONING_COMPENSATIONS: tuple[str, ...] = ("rigid", "axial", "none")
 CONING_MODELS: tuple[str, ...] = ("straight", "none")
 
 #: Upper limits of the interference check's sampling (far past any useful resolution).
@@ -88,6 +90,10 @@ class ToothVariables:
     h_l2_mm: float = 0.07
     K: float = 1.18
     K_definition: str = "slot/tooth"
+    #: Not one of the six variables: the whole tooth moved along the tooth's y1 axis (mm,
+    #: + outwards; the bore stays), a profile shift; the axial coning compensation adds
+    #: its own to each section (:mod:`hd_cad.sections.coning`).
+    radial_shift_mm: float = 0.0
 
     def as_vector(self) -> tuple[float, ...]:
         """The six variables in :data:`VARIABLES` order (mm, mm, deg, mm, mm, -)."""
@@ -198,8 +204,17 @@ class RigidGearSpec:
     #: 45-degree chamfer on both outer circular edges (0: none).
     chamfer_mm: float = 0.3
 
-    def check(self) -> None:
-        """Raise :class:`DesignError` naming the first bad value."""
+    def check(self, table: str = "rigid_gear") -> None:
+        """Raise :class:`DesignError` naming the first bad value (as ``table.key``: the
+        rigid gear's, or ``"dynamic_spline"`` for a pancake drive's dynamic spline)."""
+        try:
+            self._check()
+        except DesignError as err:
+            if table == "rigid_gear":
+                raise
+            raise DesignError(str(err).replace("rigid_gear.", f"{table}.", 1)) from None
+
+    def _check(self) -> None:
         for name in ("backlash_mm", "tip_clearance_mm", "root_clearance_mm"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
@@ -237,6 +252,11 @@ class FlexsplineSpec:
     proportion to the pitch diameter d = m z1 and the rim wall t: cup length 0.8 d, cup wall
     0.7 t, diaphragm 2 x the cup wall, hub diameter 0.35 d, hub thickness 6 x the cup wall,
     hub bore 0.12 d, bolt circle 0.25 d, 8 bolt holes of 0.035 d.
+    "hat" (the same ring at the open end of a short thin wall of length ``hat_length_mm``,
+    from the flange's inner face to the ring's far face, ending in an outward flange with
+    bolt holes; :mod:`hd_cad.sections.hat`): hat length 0.5 d, hat wall 0.7 t, flange
+    diameter 1.3 d, flange thickness 3 x the hat wall, 12 bolt holes of 0.035 d on a 1.2 d
+    circle.
     ``n_sectors``: sectors the toothed ring is glued from (1 to z1; 0: about
     :data:`TEETH_PER_SECTOR` teeth each); sectors hold whole teeth, their counts differing
     by at most one where n_sectors does not divide z1.
@@ -253,6 +273,29 @@ class FlexsplineSpec:
     bolt_circle_diameter_mm: float = 0.0
     bolt_holes: int = 8
     bolt_hole_diameter_mm: float = 0.0
+    hat_length_mm: float = 0.0
+    hat_wall_thickness_mm: float = 0.0
+    flange_diameter_mm: float = 0.0
+    flange_thickness_mm: float = 0.0
+    flange_bolt_circle_diameter_mm: float = 0.0
+    flange_bolt_holes: int = 12
+    flange_bolt_hole_diameter_mm: float = 0.0
+    #: How a coning flexspline (cup, hat) meshes at every axial section: "rigid" (a
+    #: straight rigid gear whose spaces clear every section's swept region), "axial" (the
+    #: flexspline tooth lowered and, where needed, thinned along the face so that every
+    #: section fits the rigid gear of the reference section) or "none" (the reference
+    #: section's rigid gear and tooth alone): :mod:`hd_cad.sections.coning`.
+    coning_compensation: str = "axial"
+    #: Axial stations (evenly from z = 0 to z = b, with the reference section added) the
+    #: compensation is designed at (0: 9 for "rigid", 3 for "axial"); an axial
+    #: flexspline's flanks are ruled between them.
+    compensation_stations: int = 0
+    #: Pancake drives (``kind = "pancake"``): the ring meshes with the circular spline
+    #: (fixed, z2 teeth) on z = 0 .. b - gap - w_d and with the dynamic spline (z1 teeth,
+    #: the output) on z = b - w_d .. b, w_d = ``dynamic_spline_width_mm`` (0: half of
+    #: b - gap), gap = ``spline_gap_mm`` (the axial gap between the two internal gears).
+    dynamic_spline_width_mm: float = 0.0
+    spline_gap_mm: float = 1.0
 
     def sector_count(self, z_flexspline: int) -> int:
         """The number of sectors for a flexspline of ``z_flexspline`` teeth."""
@@ -262,6 +305,7 @@ class FlexsplineSpec:
         """A copy with every 0 replaced by its proportional default (mm)."""
         d, t = gear.module_mm * gear.z_flexspline, gear.wall_thickness_mm
         wall = self.cup_wall_thickness_mm or 0.7 * t
+        hat_wall = self.hat_wall_thickness_mm or 0.7 * t
         return replace(
             self, cup_length_mm=self.cup_length_mm or 0.8 * d, cup_wall_thickness_mm=wall,
             diaphragm_thickness_mm=self.diaphragm_thickness_mm or 2.0 * wall,
@@ -269,7 +313,12 @@ class FlexsplineSpec:
             hub_thickness_mm=self.hub_thickness_mm or 6.0 * wall,
             hub_bore_diameter_mm=self.hub_bore_diameter_mm or 0.12 * d,
             bolt_circle_diameter_mm=self.bolt_circle_diameter_mm or 0.25 * d,
-            bolt_hole_diameter_mm=self.bolt_hole_diameter_mm or 0.035 * d)
+            bolt_hole_diameter_mm=self.bolt_hole_diameter_mm or 0.035 * d,
+            hat_length_mm=self.hat_length_mm or 0.5 * d, hat_wall_thickness_mm=hat_wall,
+            flange_diameter_mm=self.flange_diameter_mm or 1.3 * d,
+            flange_thickness_mm=self.flange_thickness_mm or 3.0 * hat_wall,
+            flange_bolt_circle_diameter_mm=self.flange_bolt_circle_diameter_mm or 1.2 * d,
+            flange_bolt_hole_diameter_mm=self.flange_bolt_hole_diameter_mm or 0.035 * d)
 
 
 @dataclass(frozen=True)
@@ -284,10 +333,10 @@ class CheckSettings:
     its 3D overlap volume exceeds ``overlap_volume_threshold_mm3``; parts closer than
     ``contact_tolerance_mm`` count as in contact. ``mesh_tolerance_mm``: chord tolerance of
     the 3D meshes and of the 2D overlap polygons.
-    ``coning`` (cup flexsplines): "straight" scales the deformation coefficient with the
-    distance from the diaphragm's inner face, the design's k holding at
-    ``reference_z_mm`` (None: the middle of the face width); "none" gives every section the
-    design's k. A ring flexspline never cones.
+    ``coning`` (cup and hat flexsplines): "straight" scales the deformation coefficient
+    with the distance from the wall's held end (a cup's diaphragm, a hat's flange: its
+    inner face), the design's k holding at ``reference_z_mm`` (None: the middle of the face
+    width); "none" gives every section the design's k. A ring flexspline never cones.
     """
 
     angles: int = 360
@@ -340,6 +389,9 @@ class Design:
     rigid_gear: RigidGearSpec = field(default_factory=RigidGearSpec)
     flexspline: FlexsplineSpec = field(default_factory=FlexsplineSpec)
     check: CheckSettings = field(default_factory=CheckSettings)
+    #: The dynamic spline of a pancake drive (``[dynamic_spline]``): an internal gear of z1
+    #: teeth beside the circular spline, turning with the flexspline (hd_cad.drive).
+    dynamic_spline: RigidGearSpec = field(default_factory=RigidGearSpec)
 
     def with_tooth(self, tooth: ToothVariables) -> "Design":
         return replace(self, tooth=tooth)

@@ -106,7 +106,7 @@ def run(design: Design, out_dir=None, *, method: str | None = None, seed: int | 
 
 
 def _run(design, stage, out_label, method, seed, workers, dask_address, progress, log):
-    from hd_cad.cad.build import FORMATS, PARTS, STL_TOLERANCE_MM
+    from hd_cad.cad.build import FORMATS, STL_TOLERANCE_MM
     from hd_cad.cad.build import build as build_parts
     from hd_cad.cad.build import export as export_parts
     from hd_cad.check.run import check
@@ -136,7 +136,7 @@ def _run(design, stage, out_label, method, seed, workers, dask_address, progress
         sens = sensitivity(best)
         write_sensitivity_outputs(stage, sens, prefix="sensitivity/")
     with steps.step():
-        built = build_parts(best, PARTS, log=log)
+        built = build_parts(best, None, log=log)      # every part of the design's kind
         summary = export_parts(built, stage.sub("parts/"), FORMATS,
                                stl_tolerance_mm=STL_TOLERANCE_MM, log=log)
         write_json_summary(stage, "parts/build.json", summary)

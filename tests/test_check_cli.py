@@ -52,7 +52,8 @@ def test_paper_design_passes_2d(tmp_path, capsys):
 
 def test_coning_cup_fails_with_numbers(tmp_path, capsys):
     d = Design()
-    design = _write(tmp_path, replace(d, flexspline=replace(d.flexspline, kind="cup")))
+    design = _write(tmp_path, replace(d, flexspline=replace(d.flexspline, kind="cup",
+                                                            coning_compensation="none")))
     out = tmp_path / "out"
     rc = main(["check", str(design), "--angles", "8", "--angles-3d", "0", "--out", str(out)])
     assert rc == 1
@@ -61,6 +62,13 @@ def test_coning_cup_fails_with_numbers(tmp_path, capsys):
     assert data["passed"] is False and data["n_failed"] == 16
     bad = {c["z_mm"] for c in data["cases"] if c["failures"]}
     assert bad == {0.0, 15.0}                        # the ends, not the middle section
+    coning = data["coning"]                          # per section, as the cases say
+    assert coning["method"] == "none" and [r["z_mm"] for r in coning["sections"]] == \
+        [0.0, 7.5, 15.0]
+    for r in coning["sections"]:
+        least = min(c["min_clearance_mm"] for c in data["cases"] if c["z_mm"] == r["z_mm"])
+        assert r["least_clearance_mm"] == pytest.approx(least, abs=1e-12)
+        assert (r["penetration_mm"] > 0) == (r["z_mm"] in bad)
     suite, cases, failed = _junit(out / "junit.xml")
     assert suite.get("failures") == "16" and len(failed) == 16
     f = failed[0].find("failure")
@@ -151,12 +159,14 @@ def _ci_script():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind, rc", [("ring", 0), ("cup", 1)])
-def test_ci_shell_script_gates_on_interference(tmp_path, kind, rc):
+@pytest.mark.parametrize("kind, compensation, rc", [("ring", "axial", 0), ("cup", "none", 1),
+                                                   ("cup", "axial", 0)])
+def test_ci_shell_script_gates_on_interference(tmp_path, kind, compensation, rc):
     import os
     import subprocess
     d = Design()
-    d = replace(d, flexspline=replace(d.flexspline, kind=kind),
+    d = replace(d, flexspline=replace(d.flexspline, kind=kind,
+                                      coning_compensation=compensation),
                 check=replace(d.check, angles=4, angles_3d=0, sections=3))
     design = _write(tmp_path, d)
     out = tmp_path / "gate"

@@ -165,6 +165,7 @@ NON_DEFAULT = Design(
     rigid_gear=RigidGearSpec(0.0, 0.1, 0.08, 160.0, "biarc", 5e-4, 6, 4.5, 120.0, 0.0),
     flexspline=FlexsplineSpec("cup", 10, 70.0, 0.5, 1.1, 35.0, 5.0, 12.0, 24.0, 6, 3.0),
     check=CheckSettings(90, 9, 5, 0.02, 0.003, 0.5, 0.005, "none", 4.25),
+    dynamic_spline=RigidGearSpec(0.01, 0.07, 0.06, 150.0, "biarc", 8e-4, 8, 4.0, 110.0, 0.2),
 )
 
 

@@ -29,7 +29,8 @@ from hd_cad.errors import HdCadError
 from hd_cad.sections.flexspline import bore_radius_mm, outer_loop, ring_section
 from hd_cad.model.profile import tooth_geometry
 
-DESIGN = replace(Design(), flexspline=FlexsplineSpec(kind="cup"))
+# the uncompensated cup: its ring is a prism (the compensated ones: tests/test_coning.py)
+DESIGN = replace(Design(), flexspline=FlexsplineSpec(kind="cup", coning_compensation="none"))
 GEAR = DESIGN.gear
 GEOM = tooth_geometry(GEAR, DESIGN.tooth)
 WIDTH = GEAR.face_width_mm

@@ -222,7 +222,7 @@ def test_coning_cup_without_modification_is_caught_at_its_ends(paper):
     rigid gear is made for that k, so the front and back sections interfere, the middle
     does not; shapely's overlap of the whole deformed outline agrees section by section."""
     d, rs = paper
-    cup = replace(d, flexspline=replace(d.flexspline, kind="cup"))
+    cup = replace(d, flexspline=replace(d.flexspline, kind="cup", coning_compensation="none"))
     r = check_2d(cup, rs, n_angles=6, n_sections=3)
     k = r.k_section
     assert k[0] < 1.0 < k[2] and k[1] == pytest.approx(1.0)

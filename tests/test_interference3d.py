@@ -266,7 +266,7 @@ def test_2d_and_3d_agree_for_a_zero_backlash_rigid_gear_and_a_thicker_tooth():
 @pytest.mark.slow
 def test_coning_cup_overlaps_where_the_2d_sections_say(paper):
     d = paper["design"]
-    cup = _with(d, flexspline__kind="cup")
+    cup = _with(d, flexspline__kind="cup", flexspline__coning_compensation="none")
     prepared = prepare_flexspline(cup, Mesh(*tessellate(flexspline_solid(cup), TOL)))
     assert 7.5 in prepared.z_levels_mm                 # the middle section
     assert prepared.mesh.vertices[:, 2].min() == pytest.approx(-0.5)   # cropped

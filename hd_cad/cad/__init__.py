@@ -32,6 +32,7 @@ _LAZY = {
     "flexspline_sections": "parts",
     "wave_generator_cam_solid": "parts",
     "rigid_gear_solid": "parts",
+    "dynamic_spline_solid": "parts",
     "export_step": "export",
     "export_assembly_step": "export",
     "export_stl": "export",
@@ -42,7 +43,8 @@ _LAZY = {
     "part_meshes": "mesh",
 }
 
-__all__ = ["CadError", "check_valid", "export_assembly_step", "export_step", "export_stl",
+__all__ = ["CadError", "check_valid", "dynamic_spline_solid", "export_assembly_step",
+           "export_step", "export_stl",
            "flexspline_sections", "flexspline_solid", "glue", "import_step", "mesh_from_step",
            "part_meshes", "ring_solid", "step_product_names", "tessellate", "volume",
            "wave_generator_cam_solid"]

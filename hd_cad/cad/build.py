@@ -15,7 +15,17 @@ from typing import Any, Callable, Mapping
 
 from hd_cad.design import Design
 
+#: The parts of a ring, cup or hat drive; a pancake drive adds its dynamic spline
+#: (:func:`parts_of`, :func:`hd_cad.drive.drive_parts`).
 PARTS: tuple[str, ...] = ("flexspline", "rigid_gear", "wave_generator")
+#: Every part name a drive of some kind has.
+ALL_PARTS: tuple[str, ...] = PARTS + ("dynamic_spline",)
+
+
+def parts_of(design: Design) -> tuple[str, ...]:
+    """The parts of the design's kind (:func:`hd_cad.drive.drive_parts`)."""
+    from hd_cad.drive import drive_parts
+    return drive_parts(design)
 FORMATS: tuple[str, ...] = ("step", "stl", "dxf")
 #: STL chord tolerance (mm, absolute) unless told otherwise.
 STL_TOLERANCE_MM = 0.01
@@ -55,25 +65,35 @@ def _no_log(text: str) -> None:
     pass
 
 
-def build(design: Design, parts: tuple[str, ...] = PARTS, *, points=None,
+def build(design: Design, parts: tuple[str, ...] | None = None, *, points=None,
           log: Callable[[str], None] | None = None) -> BuildResult:
-    """Build the requested ``parts`` of ``design`` (names from :data:`PARTS`).
+    """Build the requested ``parts`` of ``design`` (default: every part of its kind,
+    :func:`parts_of`; a pancake drive's include ``dynamic_spline``).
 
     ``points``: the design's conjugate points if already solved (the rigid gear needs them).
     Raises HdCadError (bad design) or CadError (the kernel failed)."""
     from hd_cad.cad import inspect
-    from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
+    from hd_cad.cad.parts import (
+        flexspline_solid,
+        internal_gear_solid,
+        wave_generator_cam_solid,
+    )
+    from hd_cad.drive import drive_mesh
+    from hd_cad.sections.drive import gear_section
     from hd_cad.model.profile import tooth_geometry
     from hd_cad.sections.cam import cam_outline
     from hd_cad.sections.flexspline import ring_section
-    from hd_cad.sections.rigid import rigid_gear_section
     from hd_cad.sections.volumes import expected_volume_mm3
 
     log = log or _no_log
-    unknown = [p for p in parts if p not in PARTS]
+    kinds = parts_of(design)
+    parts = kinds if parts is None else tuple(parts)
+    unknown = [p for p in parts if p not in kinds]
     if unknown or not parts:
         from hd_cad.errors import OptionError
-        raise OptionError(f"parts {list(parts)!r}: each must be one of {', '.join(PARTS)}")
+        raise OptionError(f"parts {list(parts)!r}: each must be one of {', '.join(kinds)} "
+                          f"(the parts of a flexspline.kind = {design.flexspline.kind!r} "
+                          "drive)")
     if "rigid_gear" in parts and points is None:
         from hd_cad.model.conjugate import solve
         points = solve(design)
@@ -84,15 +104,19 @@ def build(design: Design, parts: tuple[str, ...] = PARTS, *, points=None,
             whole = ring_section(design.gear, tooth_geometry(design.gear, design.tooth))
             solid = flexspline_solid(design)
             info: dict[str, Any] = {"kind": design.flexspline.kind}
-        elif name == "rigid_gear":
-            rs = rigid_gear_section(design, points=points)
+        elif name in ("rigid_gear", "dynamic_spline"):
+            # an internal gear on its axial range; the dynamic spline's conjugate points
+            # are its own (z_rigid = z1), not the design's
+            mesh = drive_mesh(design, name)
+            rs = gear_section(mesh, points=points if name == "rigid_gear" else None)
             whole = rs.section
-            solid = rigid_gear_solid(design, section=rs)
+            solid = internal_gear_solid(mesh, section=rs)
             info = dict(worst_flank_deviation_mm=rs.worst_deviation_mm,
                         worst_conjugate_deviation_mm=rs.worst_conjugate_deviation_mm,
                         flank=rs.spec.flank, backlash_mm=rs.spec.backlash_mm,
                         tip_radius_mm=rs.tip_radius_mm, root_radius_mm=rs.root_radius_mm,
-                        outer_radius_mm=rs.outer_radius_mm)
+                        outer_radius_mm=rs.outer_radius_mm, teeth=mesh.z_rigid,
+                        z_lo_mm=mesh.z_lo_mm, z_hi_mm=mesh.z_hi_mm)
         else:
             cam = cam_outline(design, design.wave_generator.bearing_radial_thickness_mm)
             whole = cam.section
@@ -155,7 +179,7 @@ def export(result: BuildResult, stage, formats: tuple[str, ...] = FORMATS, *,
                                                  out("profiles.dxf"))
     # what the files were built from, read by hd-cad check --parts (hd_cad.io.provenance)
     stage.write_json(SIDECAR, parts_record(design, written))
-    if "step" in formats and set(built) == set(PARTS):   # the macro needs all three
+    if "step" in formats and set(built) == set(parts_of(design)):   # the macro needs all
         summary["freecad_macro"] = _write_freecad_macro(stage, result, macro_folder,
                                                         macro_source, log)
     return summary

@@ -30,7 +30,12 @@ from typing import Any, ClassVar
 from build123d import Align, BasePartObject, BuildPart, Mode, RotationLike, Solid
 
 from hd_cad.design import Design
-from hd_cad.cad.parts import flexspline_solid, rigid_gear_solid, wave_generator_cam_solid
+from hd_cad.cad.parts import (
+    dynamic_spline_solid,
+    flexspline_solid,
+    rigid_gear_solid,
+    wave_generator_cam_solid,
+)
 
 SolidBuilder = Callable[..., Solid]
 
@@ -93,4 +98,14 @@ class RigidGear(DrivePart):
     build_solid = staticmethod(rigid_gear_solid)
 
 
-__all__ = ["DrivePart", "Flexspline", "RigidGear", "WaveGeneratorCam", "drive_part"]
+class DynamicSpline(DrivePart):
+    """A pancake drive's dynamic spline (``[flexspline] kind = "pancake"``): the internal
+    gear of z1 tooth spaces beside the rigid gear, on its axial range
+    (:func:`hd_cad.drive.drive_meshes`); ``n_sectors=...`` is passed to
+    :func:`~hd_cad.cad.parts.dynamic_spline_solid`."""
+
+    build_solid = staticmethod(dynamic_spline_solid)
+
+
+__all__ = ["DrivePart", "DynamicSpline", "Flexspline", "RigidGear", "WaveGeneratorCam",
+           "drive_part"]

@@ -12,7 +12,9 @@ Construction (see :mod:`hd_cad.sections.cup` for the dimensions):
    r_b..r_b + w of the plane z = 0, so the face/face intersections are skipped, and the
    sectors' end faces are not merged back into one face bounded by one huge wire).
 
-Kernel failures become :class:`~hd_cad.cad.kernel.CadError`. Lengths in mm.
+The revolution (:func:`revolved_profile`) and the hole cut (:func:`cut_axial_holes`) serve
+the hat flexspline too (:mod:`hd_cad.cad.hat`). Kernel failures become
+:class:`~hd_cad.cad.kernel.CadError`. Lengths in mm.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from OCP.gp import gp_Ax1, gp_Ax2, gp_Dir, gp_Pnt
 from OCP.TopoDS import TopoDS, TopoDS_Shape, TopoDS_Solid
 from OCP.TopTools import TopTools_ListOfShape
 
-from hd_cad.sections.cup import CupDimensions, cup_dimensions, cup_profile
+from hd_cad.sections.cup import cup_dimensions, cup_profile
 from hd_cad.design import Design
 from hd_cad.cad.kernel import CadError, _done, glue, kernel_errors, solids
 
@@ -52,15 +54,47 @@ def revolved_profile(profile, what: str = "cup body") -> TopoDS_Solid:
     return found[0]
 
 
-def _bolt_hole_tools(c: CupDimensions) -> list[TopoDS_Shape]:
-    """Cylinders of the bolt-hole radius, each reaching 1 mm past both faces of the hub."""
+def _hole_tools(centres, radius: float, z_lo: float, z_hi: float) -> list[TopoDS_Shape]:
+    """Axial cylinders of ``radius`` at the centres (x, y), each reaching 1 mm past both
+    planes z_lo and z_hi of the plate they go through."""
     margin = 1.0
-    height = c.z_hub - c.z_outer + 2.0 * margin
+    height = z_hi - z_lo + 2.0 * margin
     out = []
-    for x, y in c.bolt_hole_centres():
-        axis = gp_Ax2(gp_Pnt(float(x), float(y), c.z_outer - margin), _Z)
-        out.append(BRepPrimAPI_MakeCylinder(axis, c.r_bolt_hole, height).Shape())
+    for x, y in centres:
+        axis = gp_Ax2(gp_Pnt(float(x), float(y), z_lo - margin), _Z)
+        out.append(BRepPrimAPI_MakeCylinder(axis, radius, height).Shape())
     return out
+
+
+def cut_axial_holes(body: TopoDS_Solid, centres, radius: float, z_lo: float, z_hi: float,
+                    what: str) -> TopoDS_Solid:
+    """``body`` minus axial through holes of ``radius`` at the centres (x, y), shape
+    (n, 2), through the plate z_lo..z_hi, in one boolean cut (every hole a tool of one
+    ``BRepAlgoAPI_Cut``). No centres: ``body`` itself.
+
+    Raises:
+        CadError: the kernel failed or the cut did not leave one solid.
+    """
+    centres = list(centres)
+    if not centres:
+        return body
+    with kernel_errors(f"{what} bolt holes"):
+        args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
+        args.Append(body)
+        for t in _hole_tools(centres, radius, z_lo, z_hi):
+            tools.Append(t)
+        cut = BRepAlgoAPI_Cut()
+        cut.SetArguments(args)
+        cut.SetTools(tools)
+        cut.SetRunParallel(True)
+        cut.Build()
+        if not cut.IsDone():
+            raise CadError(f"{what}: cutting the {len(centres)} bolt holes failed in the "
+                           "kernel")
+        found = solids(cut.Shape())
+    if len(found) != 1:
+        raise CadError(f"{what}: the bolt holes left {len(found)} solids, not one")
+    return TopoDS.Solid_s(found[0])
 
 
 def cup_body_solid(design: Design, what: str = "flexspline cup") -> TopoDS_Solid:
@@ -71,25 +105,8 @@ def cup_body_solid(design: Design, what: str = "flexspline cup") -> TopoDS_Solid
     """
     c = cup_dimensions(design)
     body = revolved_profile(cup_profile(design), what)
-    if not c.bolt_holes:
-        return body
-    with kernel_errors(f"{what} bolt holes"):
-        args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
-        args.Append(body)
-        for t in _bolt_hole_tools(c):
-            tools.Append(t)
-        cut = BRepAlgoAPI_Cut()
-        cut.SetArguments(args)
-        cut.SetTools(tools)
-        cut.SetRunParallel(True)
-        cut.Build()
-        if not cut.IsDone():
-            raise CadError(f"{what}: cutting the {c.bolt_holes} bolt holes failed in the "
-                           "kernel")
-        found = solids(cut.Shape())
-    if len(found) != 1:
-        raise CadError(f"{what}: the bolt holes left {len(found)} solids, not one")
-    return TopoDS.Solid_s(found[0])
+    return cut_axial_holes(body, c.bolt_hole_centres(), c.r_bolt_hole, c.z_outer, c.z_hub,
+                           what)
 
 
 def cup_solid(ring: TopoDS_Shape, design: Design, what: str = "flexspline") -> TopoDS_Solid:
@@ -102,4 +119,4 @@ def cup_solid(ring: TopoDS_Shape, design: Design, what: str = "flexspline") -> T
     return glue([ring, body], what)
 
 
-__all__ = ["cup_body_solid", "cup_solid", "revolved_profile"]
+__all__ = ["cup_body_solid", "cup_solid", "cut_axial_holes", "revolved_profile"]

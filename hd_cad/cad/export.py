@@ -16,6 +16,9 @@ from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+# kernel first: it imports build123d with its unused extras deferred (a faster start)
+from hd_cad.cad.kernel import CadError, kernel_errors, solids  # isort: skip
+
 from build123d import Compound, Shape, Solid, Unit
 from build123d import export_step as _b3d_export_step
 from OCP.BRepMesh import BRepMesh_IncrementalMesh
@@ -26,7 +29,6 @@ from OCP.StlAPI import StlAPI_Writer
 from OCP.TopoDS import TopoDS_Shape
 
 from hd_cad.errors import OutputError
-from hd_cad.cad.kernel import CadError, kernel_errors, solids
 
 #: Default chord tolerance of the STL meshes (mm).
 STL_TOLERANCE_MM = 0.01
@@ -197,9 +199,9 @@ def export_stl(shape: Any, path: str | os.PathLike[str],
     raw = topods(shape)
     with atomic_path(path) as tmp, kernel_errors(f"STL export to {Path(path).name}"):
         BRepTools.Clean_s(raw)
+        # the constructor meshes (a second Perform() would only walk the faces again)
         mesh = BRepMesh_IncrementalMesh(raw, float(tolerance_mm), False,
                                         float(angular_tolerance_rad), True)
-        mesh.Perform()
         if not mesh.IsDone():
             raise CadError(f"meshing for {Path(path).name} failed")
         writer = StlAPI_Writer()

@@ -22,13 +22,22 @@ A solid's circular edges can be chamfered (:func:`chamfer_circular_edges`). Insp
 shapes (volume, area, face kinds, the validity check) is in :mod:`hd_cad.cad.inspect`.
 
 Kernel failures become :class:`CadError` with the part named in the message. Lengths in mm.
+
+Importing this module imports build123d (every CAD path needs it) with the few modules
+build123d loads only for features hd_cad does not use deferred to their first use
+(:data:`_DEFERRED_BY_BUILD123D`): a faster start for every CAD command.
 """
 
 from __future__ import annotations
 
 import contextlib
+import importlib
+import importlib.util
 import math
+import sys
+import types
 from collections.abc import Iterator, Sequence
+
 
 import numpy as np
 from OCP.BOPAlgo import BOPAlgo_GlueEnum
@@ -80,6 +89,70 @@ from hd_cad.sections.primitives import (
     Primitive,
     Section,
 )
+
+
+class _Deferred:
+    """Stands for ``module.name`` and imports the module on first use (call or attribute)."""
+
+    def __init__(self, module: str, name: str):
+        self._where = (module, name)
+
+    def _target(self):
+        module, name = self._where
+        return getattr(importlib.import_module(module), name)
+
+    def __call__(self, *args, **kwargs):
+        return self._target()(*args, **kwargs)
+
+    def __getattr__(self, attr: str):
+        return getattr(self._target(), attr)
+
+
+#: What build123d imports at its start only for features hd_cad does not use: scikit-learn
+#: (``DBSCAN``, for build123d's STL primitive detection), IPython (notebook pretty
+#: printing) and ocpsvg (SVG import). Together over half a second of every CAD command's
+#: start on a 2-core machine (``python -X importtime``); each name is used only inside
+#: build123d's functions, so they are imported when first used instead.
+_DEFERRED_BY_BUILD123D = {"sklearn.cluster": ("DBSCAN",),
+                          "IPython.lib.pretty": ("RepresentationPrinter", "pretty"),
+                          "ocpsvg": ("ColorAndLabel", "import_svg_document")}
+
+
+def _import_build123d() -> None:
+    """Import build123d with the modules of :data:`_DEFERRED_BY_BUILD123D` deferred.
+
+    While build123d is imported, each such module (unless already imported) is a stub whose
+    names are :class:`_Deferred`; the stubs leave ``sys.modules`` right after, so a later
+    ``import sklearn`` (or build123d's own first call of ``DBSCAN``) imports the real one.
+    """
+    if "build123d" in sys.modules:
+        return
+    stubs: dict[str, types.ModuleType] = {}
+    for module, names in _DEFERRED_BY_BUILD123D.items():
+        if module in sys.modules or importlib.util.find_spec(module.split(".")[0]) is None:
+            continue
+        parts = module.split(".")
+        for i in range(1, len(parts) + 1):
+            name = ".".join(parts[:i])
+            if name not in sys.modules and name not in stubs:
+                stubs[name] = types.ModuleType(name)
+        for attr in names:
+            setattr(stubs[module], attr, _Deferred(module, attr))
+    try:
+        sys.modules.update(stubs)
+        try:
+            importlib.import_module("build123d")
+        finally:
+            for name, stub in stubs.items():
+                if sys.modules.get(name) is stub:
+                    del sys.modules[name]
+    except Exception:
+        if not stubs:
+            raise
+        importlib.import_module("build123d")      # as build123d itself would, unstubbed
+
+
+_import_build123d()
 
 #: Largest end-to-start distance (mm) accepted between consecutive primitives of a loop:
 #: OpenCascade's confusion tolerance (Precision::Confusion).
@@ -298,6 +371,59 @@ def circle_wire(c: Circle, what: str = "circle") -> TopoDS_Wire:
         return _done(BRepBuilderAPI_MakeWire(e), what).Wire()
 
 
+def _de_boor(knots: np.ndarray, ctrl: np.ndarray, p: int, i: int, t: np.ndarray) -> np.ndarray:
+    """Points (m, g, 2) of m B-splines of degree ``p`` (knots (m, k), poles (m, n, 2)) at
+    parameters ``t`` (m, g) in their knot span ``i`` (the same index for all)."""
+    d = [np.broadcast_to(ctrl[:, j + i - p, None, :], t.shape + (2,)).copy()
+         for j in range(p + 1)]
+    for r in range(1, p + 1):
+        for j in range(p, r - 1, -1):
+            lo = knots[:, j + i - p, None]
+            den = knots[:, j + 1 + i - r, None] - lo
+            alpha = np.divide(t - lo, den, out=np.zeros_like(t), where=den != 0.0)
+            d[j] = (1.0 - alpha[..., None]) * d[j - 1] + alpha[..., None] * d[j]
+    return d[p]
+
+
+def _bsplines_green(group: Sequence[BSpline]) -> float:
+    """Sum of ``green_x_dy`` over B-splines of one degree and pole and knot count, for all
+    at once: Gauss-Legendre with degree + 1 nodes per knot span (exact for the polynomial
+    pieces, as :meth:`BSpline.green_x_dy`), the derivative from the hodograph's poles."""
+    p = group[0].degree
+    if p == 0:                                                        # points: no area
+        return 0.0
+    ctrl = np.array([b.control for b in group], dtype=float)          # (m, n, 2)
+    knots = np.array([b.knots for b in group], dtype=float)           # (m, n + p + 1)
+    n = ctrl.shape[1]
+    u, w = np.polynomial.legendre.leggauss(p + 1)
+    den = knots[:, p + 1:n + p] - knots[:, 1:n]                       # (m, n - 1)
+    hodo = np.divide(p * (ctrl[:, 1:] - ctrl[:, :-1]), den[..., None],
+                     out=np.zeros_like(ctrl[:, 1:]), where=den[..., None] != 0.0)
+    total = 0.0
+    for i in range(p, n):                                             # the knot spans
+        a, b = knots[:, i, None], knots[:, i + 1, None]
+        t = 0.5 * (b - a) * u + 0.5 * (a + b)                         # (m, g)
+        pt = _de_boor(knots, ctrl, p, i, t)
+        dt = _de_boor(knots[:, 1:-1], hodo, p - 1, i - 1, t)
+        total += float(np.sum(0.5 * (b - a) * w
+                              * (pt[..., 0] * dt[..., 1] - pt[..., 1] * dt[..., 0])))
+    return 0.5 * total
+
+
+def signed_area(loop: Loop) -> float:
+    """:meth:`Loop.signed_area` (mm^2, > 0 counter-clockwise) to rounding, its B-splines
+    integrated together (:func:`_bsplines_green`): one numpy pass per kind of B-spline
+    instead of one SciPy curve per B-spline (a quarter of a second on the rigid gear)."""
+    total = 0.0
+    groups: dict[tuple[int, int, int], list[BSpline]] = {}
+    for p in loop.items:
+        if isinstance(p, BSpline):
+            groups.setdefault((p.degree, len(p.control), len(p.knots)), []).append(p)
+        else:
+            total += p.green_x_dy()
+    return total + sum(_bsplines_green(g) for g in groups.values())
+
+
 def _oriented(w: TopoDS_Wire, area: float, ccw: bool) -> TopoDS_Wire:
     return w if (area > 0.0) == ccw else TopoDS.Wire_s(w.Reversed())
 
@@ -332,7 +458,7 @@ def faces(sections: Sequence[Section], what: str = "section") -> list[TopoDS_Fac
                 wires.append(_oriented(circle_wire(b, f"{name} hole {j - 1}"), 1.0, False))
             else:
                 w = topo.wire(index, b, names[index])
-                wires.append(_oriented(w, b.signed_area(), j == 0))
+                wires.append(_oriented(w, signed_area(b), j == 0))
                 index += 1
         with kernel_errors(f"{name} face"):
             maker = BRepBuilderAPI_MakeFace(gp_Pln(gp_Pnt(0.0, 0.0, 0.0), _Z), wires[0], True)
@@ -455,7 +581,8 @@ def solids(shape: TopoDS_Shape) -> list[TopoDS_Solid]:
     return out
 
 
-def glue(parts: Sequence[TopoDS_Shape], what: str = "part") -> TopoDS_Solid:
+def glue(parts: Sequence[TopoDS_Shape], what: str = "part", *,
+         whole_faces: bool = False) -> TopoDS_Solid:
     """Fuse solids that touch along whole faces into one solid, keeping their faces.
 
     Uses ``BRepAlgoAPI_Fuse`` with the glue option (``BOPAlgo_GlueShift``: the solids
@@ -464,7 +591,9 @@ def glue(parts: Sequence[TopoDS_Shape], what: str = "part") -> TopoDS_Solid:
     build123d's booleans apply, so the coplanar end faces of the sectors stay separate
     faces bounded by short wires (which STEP readers import much faster). Sectors that
     share whole edges are built faster still by :func:`glued_prism`
-    (``benchmarks/bench_cad.py``).
+    (``benchmarks/bench_cad.py``). ``whole_faces``: every contact is a whole face of both
+    solids (sectors ruled between the same cut lines): the full glue option
+    (``BOPAlgo_GlueFull``), three times faster on the ruled ring of :mod:`hd_cad.cad.loft`.
 
     Raises:
         CadError: the fuse failed or did not give exactly one solid.
@@ -485,7 +614,8 @@ def glue(parts: Sequence[TopoDS_Shape], what: str = "part") -> TopoDS_Solid:
         fuse = BRepAlgoAPI_Fuse()
         fuse.SetArguments(args)
         fuse.SetTools(tools)
-        fuse.SetGlue(BOPAlgo_GlueEnum.BOPAlgo_GlueShift)
+        fuse.SetGlue(BOPAlgo_GlueEnum.BOPAlgo_GlueFull if whole_faces
+                     else BOPAlgo_GlueEnum.BOPAlgo_GlueShift)
         fuse.SetRunParallel(True)
         fuse.SetNonDestructive(True)
         fuse.Build()

@@ -111,9 +111,9 @@ def tessellate(shape: Any, tolerance_mm: float,
     raw = topods(shape)
     with kernel_errors(f"meshing {what}"):
         BRepTools.Clean_s(raw)         # a mesh cached at another tolerance would be reused
+        # the constructor meshes (a second Perform() would only walk the faces again)
         mesher = BRepMesh_IncrementalMesh(raw, float(tolerance_mm), False,
                                           float(angular_tolerance_rad), True)
-        mesher.Perform()
         if not mesher.IsDone():
             raise MeshError(f"meshing {what} failed")
         verts, tris = [], []
@@ -171,12 +171,37 @@ def part_meshes(design, section=None, tolerance_mm: float | None = None,
     return flex, rigid
 
 
+def flexspline_mesh(design, tolerance_mm: float | None = None,
+                    angular_tolerance_rad: float = STL_ANGULAR_TOLERANCE_RAD):
+    """The flexspline of ``design`` built and meshed for the 3D check (a
+    :class:`~hd_cad.check.mesh.Mesh`, at ``tolerance_mm``, default the check's)."""
+    from hd_cad.cad.parts import flexspline_solid
+
+    tol = design.check.mesh_tolerance_mm if tolerance_mm is None else tolerance_mm
+    return Mesh(*tessellate(flexspline_solid(design), tol, angular_tolerance_rad,
+                            what="flexspline"))
+
+
+def internal_gear_mesh(mesh, section=None, tolerance_mm: float | None = None,
+                       angular_tolerance_rad: float = STL_ANGULAR_TOLERANCE_RAD):
+    """The internal gear of one :class:`hd_cad.drive.GearMesh` (the circular spline or a
+    pancake drive's dynamic spline) built on its axial range and meshed for the 3D check;
+    ``section``: its RigidSection if already computed."""
+    from hd_cad.cad.parts import internal_gear_solid
+
+    tol = mesh.design.check.mesh_tolerance_mm if tolerance_mm is None else tolerance_mm
+    return Mesh(*tessellate(internal_gear_solid(mesh, section=section), tol,
+                            angular_tolerance_rad, what=mesh.part))
+
+
 __all__ = [
     "MERGE_TOLERANCE_MM",
     "Mesh",
     "MeshError",
     "chord_volume_bound_mm3",
     "closed_manifold_problem",
+    "flexspline_mesh",
+    "internal_gear_mesh",
     "max_edge_angle_deg",
     "merge_vertices",
     "mesh_from_step",

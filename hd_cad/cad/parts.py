@@ -86,20 +86,46 @@ def flexspline_sections(design: Design, n_sectors: int | None = None) -> list[Se
         raise kernel.CadError(f"flexspline: {err}") from err
 
 
+def coning_ring(design: Design, n_sectors: int | None = None):
+    """The toothed ring of a cup or hat flexspline (a TopoDS solid, not checked): the prism
+    of its section, or, with the axial coning compensation, each sector ruled between its
+    exact sections at the compensation's stations (:mod:`hd_cad.cad.loft`)."""
+    from hd_cad.check.compensation import compensation, tooth_at
+    from hd_cad.sections.coning import compensates
+    if compensates(design) != "axial":
+        return ring_solid(flexspline_sections(design, n_sectors), design.gear.face_width_mm,
+                          name="flexspline", check=False).wrapped
+    from hd_cad.cad.loft import ruled_ring
+    z = compensation(design).z_mm
+    stations = [flexspline_sections(design.with_tooth(tooth_at(design, zi)), n_sectors)
+                for zi in z]
+    return ruled_ring(stations, z, name="flexspline")
+
+
 def flexspline_solid(design: Design, n_sectors: int | None = None, *,
                      check: bool = True) -> Solid:
     """The flexspline of ``design.flexspline.kind``, axis +Z, its toothed ring from z = 0
     to z = ``design.gear.face_width_mm``.
 
     * ``"ring"``: the toothed ring and its wall; the volume equals
-      ``ring_section(...).area() * face_width_mm``.
+      ``ring_section(...).area() * face_width_mm``. ``"pancake"``: the same ring (it
+      meshes with the circular spline and the dynamic spline side by side).
     * ``"cup"``: the same ring at the open end of a thin cylindrical wall closed by a
       diaphragm with a hub, a hub bore and bolt holes, all below z = 0
       (:mod:`hd_cad.cad.cup`, dimensions in :mod:`hd_cad.sections.cup`); the volume equals
       ``ring_section(...).area() * face_width_mm + cup_volume_mm3(design)``.
+    * ``"hat"``: the same ring at the open end of a short thin wall ending, below z = 0, in
+      an outward flange with bolt holes (:mod:`hd_cad.cad.hat`, dimensions in
+      :mod:`hd_cad.sections.hat`); the volume equals
+      ``ring_section(...).area() * face_width_mm + hat_volume_mm3(design)``.
+
+    A cup's or hat's ring with ``coning_compensation = "axial"`` changes along the face
+    (:func:`coning_ring`): its volume is then
+    :func:`hd_cad.check.compensation.ring_volume_mm3` in place of area x width.
 
     Every flank is exact (two cylinders and a plane per flank, the top land and root as
-    cylinders about the axis).
+    cylinders about the axis; ruled faces between exact station sections when the ring
+    changes along the face).
 
     Args:
         design: the design (gear data, tooth variables and the ``[flexspline]`` table).
@@ -109,25 +135,26 @@ def flexspline_solid(design: Design, n_sectors: int | None = None, *,
 
     Raises:
         NotAToothError: the tooth variables do not describe a tooth.
-        HdCadError: a cup proportion is out of range (the message names the key).
+        HdCadError: a cup or hat proportion is out of range (the message names the key).
         CadError: the kernel failed or the solid is not valid.
     """
     from hd_cad.design import FLEXSPLINE_KINDS
     from hd_cad.errors import HdCadError
 
     kind = design.flexspline.kind
-    if kind == "ring":
+    if kind in ("ring", "pancake"):       # a pancake drive's flexspline is the ring
         return ring_solid(flexspline_sections(design, n_sectors), design.gear.face_width_mm,
                           name="flexspline", check=check)
-    if kind != "cup":
+    if kind not in ("cup", "hat"):
         raise HdCadError(f"flexspline.kind = {kind!r}: must be one of {FLEXSPLINE_KINDS}")
-    from hd_cad.sections.cup import cup_dimensions
-    from hd_cad.cad.cup import cup_solid
-
-    cup_dimensions(design)                 # bad proportions fail before any kernel work
-    ring = ring_solid(flexspline_sections(design, n_sectors), design.gear.face_width_mm,
-                      name="flexspline", check=False)
-    shape = cup_solid(ring.wrapped, design, "flexspline")
+    if kind == "cup":
+        from hd_cad.cad.cup import cup_solid as on_body
+        from hd_cad.sections.cup import cup_dimensions as dimensions
+    else:
+        from hd_cad.cad.hat import hat_solid as on_body
+        from hd_cad.sections.hat import hat_dimensions as dimensions
+    dimensions(design)                     # bad proportions fail before any kernel work
+    shape = on_body(coning_ring(design, n_sectors), design, "flexspline")
     if check:
         inspect.check_valid(shape, "flexspline")
     solid = Solid(shape)
@@ -168,34 +195,79 @@ def rigid_gear_solid(design: Design, *, n_sectors: int | None = None,
     :func:`kernel.chamfer_circular_edges`), which removes exactly
     ``rs.chamfer_volume_mm3``: the volume is ``rs.section.area() * b - rs.chamfer_volume_mm3``.
 
+    For a pancake drive (``[flexspline] kind = "pancake"``) this is the circular spline on
+    its own axial range, z = 0 .. b - gap - w_d (:func:`hd_cad.drive.drive_meshes`), its
+    volume ``rs.section.area() * width - rs.chamfer_volume_mm3``.
+
     Raises:
         HdCadError: no usable conjugate flank, holes or chamfer that do not fit.
         CadError: the kernel failed.
     """
-    from hd_cad.sections.primitives import Arc
-    from hd_cad.sections.rigid import rigid_gear_section
-    from hd_cad.sections.rigid_sectors import sector_sections as rigid_sectors
+    from hd_cad.drive import drive_mesh
+    return internal_gear_solid(drive_mesh(design, "rigid_gear"), n_sectors=n_sectors,
+                               check=check, section=section)
+
+
+def dynamic_spline_solid(design: Design, *, n_sectors: int | None = None,
+                         check: bool = True, section=None) -> Solid:
+    """A pancake drive's dynamic spline: the internal gear of z1 teeth (the output, turning
+    with the flexspline) whose spaces the flexspline tooth sweeps with the 1:1 kinematics
+    (the design with ``z_rigid = z1``: :func:`hd_cad.drive.dynamic_spline_design`), from
+    the ``[dynamic_spline]`` table, on its axial range z = b - w_d .. b. Otherwise as
+    :func:`rigid_gear_solid` (sectors, holes, chamfers); ``section``: its
+    :class:`~hd_cad.sections.rigid.RigidSection` if already computed
+    (:func:`hd_cad.sections.drive.gear_section`).
+
+    Raises:
+        HdCadError: the design is not a pancake drive, or as :func:`rigid_gear_solid`
+            (messages name ``dynamic_spline.<key>``).
+        CadError: the kernel failed.
+    """
+    from hd_cad.drive import drive_mesh
+    return internal_gear_solid(drive_mesh(design, "dynamic_spline"), n_sectors=n_sectors,
+                               check=check, section=section)
+
+
+def internal_gear_solid(mesh, *, n_sectors: int | None = None, check: bool = True,
+                        section=None) -> Solid:
+    """The internal gear of one :class:`hd_cad.drive.GearMesh`, named after its part: the
+    prism of its section (glued from ``n_sectors`` sectors, default about one per 10
+    spaces) of the gear's width, both outer circular edges chamfered, placed on the
+    gear's axial range (moved along +Z by ``mesh.z_lo_mm``)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Transform
+    from OCP.gp import gp_Trsf, gp_Vec
 
     from hd_cad.design import sectors_for
+    from hd_cad.sections.drive import gear_section
+    from hd_cad.sections.primitives import Arc
+    from hd_cad.sections.rigid_sectors import sector_sections as rigid_sectors
 
-    rs = section if section is not None else rigid_gear_section(design)
+    name = mesh.part
+    rs = section if section is not None else gear_section(mesh)
     if n_sectors is None:
-        n_sectors = sectors_for(design.gear.z_rigid)
+        n_sectors = sectors_for(mesh.z_rigid)
     sections = [rs.section] if n_sectors == 1 else rigid_sectors(rs, n_sectors)
     c = rs.spec.chamfer_mm
-    width = design.gear.face_width_mm
-    solid = ring_solid(sections, width, name="rigid_gear", check=check and c == 0.0)
-    if c == 0.0:
-        return solid
-
-    r_out = rs.outer_radius_mm
-    # the outer circle's arcs (one per sector, two for the whole ring), at both ends
-    expected = 2 * sum(isinstance(p, Arc) and p.radius == r_out and p.center == (0.0, 0.0)
-                       for sec in sections for p in sec.outer.items)
-    chamfered = kernel.chamfer_circular_edges(solid.wrapped, r_out, c, z_mm=(0.0, width),
-                                              expected_edges=expected, what="rigid_gear")
-    if check:
-        inspect.check_valid(chamfered, "rigid_gear")
-    out = Solid(chamfered)
-    out.label = "rigid_gear"
-    return out
+    width = mesh.width_mm
+    solid = ring_solid(sections, width, name=name, check=check and c == 0.0)
+    if c != 0.0:
+        r_out = rs.outer_radius_mm
+        # the outer circle's arcs (one per sector, two for the whole ring), at both ends
+        expected = 2 * sum(isinstance(p, Arc) and p.radius == r_out
+                           and p.center == (0.0, 0.0)
+                           for sec in sections for p in sec.outer.items)
+        chamfered = kernel.chamfer_circular_edges(solid.wrapped, r_out, c, z_mm=(0.0, width),
+                                                  expected_edges=expected, what=name)
+        if check:
+            inspect.check_valid(chamfered, name)
+        solid = Solid(chamfered)
+    if mesh.z_lo_mm != 0.0:
+        # moved into place in its geometry, not by a location: the STEP file then holds the
+        # part where it sits (a reader resetting the placement, as the FreeCAD macro does,
+        # keeps it there)
+        with kernel.kernel_errors(f"{name}: moving it to z = {mesh.z_lo_mm} mm"):
+            trsf = gp_Trsf()
+            trsf.SetTranslation(gp_Vec(0.0, 0.0, float(mesh.z_lo_mm)))
+            solid = Solid(BRepBuilderAPI_Transform(solid.wrapped, trsf, True).Shape())
+    solid.label = name
+    return solid

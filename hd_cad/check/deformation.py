@@ -89,8 +89,7 @@ def section_coefficient(design: Design, z_mm: float) -> float:
     k = design.wave_generator.deformation_coefficient
     if not cones(design):
         return k
-    from hd_cad.sections.cup import cup_dimensions
-    z_d = cup_dimensions(design).z_diaphragm
+    z_d = closed_end_z_mm(design)
     z_ref = reference_z_mm(design)
     return max(0.0, k * (z_mm - z_d) / (z_ref - z_d))
 
@@ -108,11 +107,19 @@ def section_wave(design: Design, z_mm: float) -> WaveGenerator:
     return make_wave_generator(design.gear, spec)
 
 
-def section_positions_mm(design: Design, n: int) -> np.ndarray:
-    """``n`` axial sections from the near face (z = 0) to the far face (z = b); one: the
-    middle."""
-    b = design.gear.face_width_mm
-    return np.array([0.5 * b]) if n == 1 else np.linspace(0.0, b, n)
+def section_positions_mm(design: Design, n: int, z_lo_mm: float | None = None,
+                         z_hi_mm: float | None = None) -> np.ndarray:
+    """``n`` axial sections from ``z_lo_mm`` to ``z_hi_mm``; one: the middle. The range
+    defaults to the internal gear's that the design meshes with
+    (:func:`hd_cad.drive.mesh_axial_range`): the near face z = 0 to the far face z = b,
+    but a pancake drive's mesh design's gear's own range."""
+    if z_lo_mm is None or z_hi_mm is None:
+        from hd_cad.drive import mesh_axial_range
+        lo, hi = mesh_axial_range(design)
+        z_lo_mm = lo if z_lo_mm is None else z_lo_mm
+        z_hi_mm = hi if z_hi_mm is None else z_hi_mm
+    lo, hi = float(z_lo_mm), float(z_hi_mm)
+    return np.array([0.5 * (lo + hi)]) if n == 1 else np.linspace(lo, hi, n)
 
 
 def deform_xyz(design: Design, theta_rad: float, xyz: np.ndarray,
@@ -133,6 +140,23 @@ def deform_xyz(design: Design, theta_rad: float, xyz: np.ndarray,
     return out
 
 
+#: Flexspline kinds whose toothed ring sits on a wall fixed at one end, and so cones.
+CONING_KINDS: tuple[str, ...] = ("cup", "hat")
+
+
+def closed_end_z_mm(design: Design) -> float:
+    """Axial position (mm) where a coning flexspline's wall is held: the diaphragm's inner
+    face of a cup, the flange's inner face of a hat (the ring's near face is z = 0)."""
+    kind = design.flexspline.kind
+    spec = design.flexspline.resolved(design.gear)       # the proportions' defaults filled in
+    b = design.gear.face_width_mm
+    if kind == "cup":           # = hd_cad.sections.cup.cup_dimensions(design).z_diaphragm
+        return b - spec.cup_length_mm
+    if kind == "hat":           # = hd_cad.sections.hat.hat_dimensions(design).z_flange
+        return b - spec.hat_length_mm
+    raise ValueError(f"flexspline.kind = {kind!r} does not cone")
+
+
 def cones(design: Design) -> bool:
     """Whether the design's sections see different deformation coefficients."""
-    return design.flexspline.kind == "cup" and design.check.coning != "none"
+    return design.flexspline.kind in CONING_KINDS and design.check.coning != "none"

@@ -36,6 +36,8 @@ import numpy as np
 from hd_cad.resources import require_check_2d_memory
 from hd_cad.check.deformation import section_positions_mm, section_wave, space_offset, tooth_phi_rad
 from hd_cad.design import Design
+from hd_cad.errors import HdCadError
+from hd_cad.sections.coning import compensates
 from hd_cad.sections.flexspline import tooth_primitives, bore_radius_mm
 from hd_cad.sections.primitives import Arc, Line, Primitive
 from hd_cad.model.kinematics import poses
@@ -89,6 +91,13 @@ def tooth_cell(design: Design) -> ToothCell:
     return ToothCell(g=g, r_m=r_m, half_pitch_rad=hp, r_root=r_root, r_top=top.radius,
                      r_bore=bore_radius_mm(gear),
                      right=(root_half, prims[0], prims[1], prims[2], top_half))
+
+
+def section_cell(design: Design, tooth=None) -> ToothCell:
+    """The tooth cell of ``design`` with ``tooth`` (default: the design's)."""
+    if tooth is None or tooth == design.tooth:
+        return tooth_cell(design)
+    return tooth_cell(design.with_tooth(tooth))
 
 
 def _on_line(p: Line, x, y):
@@ -256,15 +265,15 @@ def wave_angles_rad(n: int) -> np.ndarray:
     return np.arange(n) * (math.pi / n)
 
 
-def _pose_arrays(design: Design, thetas: np.ndarray, wave):
-    """Per (angle, tooth), flattened: cos psi, sin psi and the origin (mm) of the tooth's
-    pose in the frame of the rigid space nearest to it.
+def _pose_arrays(design: Design, thetas: np.ndarray, wave, n_teeth: int | None = None):
+    """Per (angle, tooth) for teeth 0..n_teeth-1 (default all), flattened: cos psi, sin psi
+    and the origin (mm) of the tooth's pose in the frame of the rigid space nearest to it.
 
     The model places tooth j at phi_j in space j, at the polar angle beta; for large phi
     (j near z1, or later angles) beta spans several spaces, so the pose is re-expressed in
     the space n = round(beta / pitch) further on (the rigid gear repeats every pitch)."""
     phi = np.stack([tooth_phi_rad(design.gear, t) for t in thetas])       # (A, z1)
-    return space_poses(design.gear, wave, phi)
+    return space_poses(design.gear, wave, phi[:, :n_teeth])
 
 
 def space_poses(gear, wave, phi):
@@ -362,13 +371,17 @@ def _clearances(cell: ToothCell, rsm: RigidSamples, c, s, ox, oy, cap: float,
 def check_2d(design: Design, rs: RigidSection, n_angles: int | None = None,
              n_sections: int | None = None, cell: ToothCell | None = None,
              cap_mm: float = CAP_MM, areas: bool = True, area_angles=None,
-             progress=None) -> Check2D:
+             progress=None, teeth=None) -> Check2D:
     """Run the 2D check of ``design``'s flexspline against the rigid section ``rs``.
 
-    ``cell``: the flexspline tooth to check (default: the design's), so a test can mesh a
-    rigid gear with another tooth. ``areas``: compute overlap areas, at the angles of
-    index ``area_angles`` (default: all; NaN where not computed: it costs a polygon
-    boolean per penetrating tooth, seconds on a design that overlaps everywhere).
+    ``cell``: the flexspline tooth to check at every section, so a test can mesh a rigid
+    gear with another tooth; ``teeth``: the tooth of the section at z (a callable of z in
+    mm; default: the design's everywhere). A design whose tooth changes along the face
+    (``coning_compensation = "axial"``) needs it:
+    :func:`hd_cad.check.compensation.check_sections` passes it. ``areas``: compute overlap
+    areas, at the angles of index ``area_angles`` (default: all; NaN where not computed:
+    it costs a polygon boolean per penetrating tooth, seconds on a design that overlaps
+    everywhere).
     ``progress``: called with (done, total) sections.
     """
     settings = design.check
@@ -376,7 +389,11 @@ def check_2d(design: Design, rs: RigidSection, n_angles: int | None = None,
     n_angles = n_angles or settings.angles
     n_sections = n_sections or settings.sections
     require_check_2d_memory(n_angles, n_sections, design.gear.z_flexspline)
-    cell = cell or tooth_cell(design)
+    fixed_cell = cell
+    if cell is None and teeth is None and compensates(design) == "axial":
+        raise HdCadError("check_2d: the design's tooth changes along the face (axial coning "
+                         "compensation): give teeth= (hd_cad.check.compensation."
+                         "check_sections does)")
     rsm = rigid_samples(rs, design.gear.z_rigid)
     thetas = wave_angles_rad(n_angles)
     zs = section_positions_mm(design, n_sections)
@@ -385,28 +402,35 @@ def check_2d(design: Design, rs: RigidSection, n_angles: int | None = None,
     exact = np.empty_like(clear, dtype=bool)
     area = np.full((n_angles, n_sections), np.nan)
     ks = np.empty(n_sections)
-    polys = OverlapPolygons(cell, rs, design, AREA_TOLERANCE_MM) if areas else None
     with_area = np.zeros(n_angles, dtype=bool)
-    if polys is not None:
+    if areas:
         with_area[np.arange(n_angles) if area_angles is None else area_angles] = True
         area[with_area] = 0.0
-    seen: dict[float, int] = {}
+    seen: dict[tuple[float, float], int] = {}
     for si, z in enumerate(zs):
         wave = section_wave(design, float(z))
         ks[si] = wave.w0 / design.gear.module_mm
-        if wave.w0 in seen:                      # same deformation: same results
-            same = seen[wave.w0]
+        cell = fixed_cell or section_cell(design, None if teeth is None else teeth(float(z)))
+        key = (wave.w0, float(cell.g.x_p))
+        if key in seen:                          # same deformation and tooth: same results
+            same = seen[key]
             clear[:, si], exact[:, si], area[:, si] = clear[:, same], exact[:, same], \
                 area[:, same]
             continue
-        seen[wave.w0] = si
-        c, s, ox, oy = _pose_arrays(design, thetas, wave)
+        seen[key] = si
+        polys = OverlapPolygons(cell, rs, design, AREA_TOLERANCE_MM) if areas else None
+        # two lobes: tooth j + z1/2 is at phi_j + pi, where the wave repeats and beta has
+        # grown by (z2 - z1) pi / z2 = one rigid pitch: the same pose in the next space
+        half = z1 // 2 if z1 % 2 == 0 and design.gear.z_rigid - z1 == 2 else z1
+        c, s, ox, oy = _pose_arrays(design, thetas, wave, half)
         cl, ex = _clearances(cell, rsm, c, s, ox, oy, cap_mm)
-        clear[:, si] = cl.reshape(n_angles, z1)
-        exact[:, si] = ex.reshape(n_angles, z1)
+        reps = z1 // half
+        clear[:, si] = np.tile(cl.reshape(n_angles, half), reps)
+        exact[:, si] = np.tile(ex.reshape(n_angles, half), reps)
         if polys is not None:
-            for flat in np.flatnonzero((cl < 0.0) & np.repeat(with_area, z1)):
-                area[flat // z1, si] += polys.overlap(c[flat], s[flat], ox[flat], oy[flat])
+            for flat in np.flatnonzero((cl < 0.0) & np.repeat(with_area, half)):
+                area[flat // half, si] += reps * polys.overlap(c[flat], s[flat], ox[flat],
+                                                               oy[flat])
         if progress is not None:
             progress(si + 1, n_sections)
     return Check2D(theta_deg=np.degrees(thetas), z_mm=zs, k_section=ks, clearance_mm=clear,

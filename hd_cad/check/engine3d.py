@@ -361,8 +361,11 @@ def check_3d(design: Design, flex_mesh: Mesh | PreparedFlexspline, rigid_mesh: M
     rigid = _manifold(rigid_mesh, "rigid gear mesh")
     bounds = slab_bounds_mm(zs)
     b = design.gear.face_width_mm
-    # depths are measured in the sections' planes, the faces' just inside the part
-    z_cut = np.clip(zs, SLICE_INSET_MM, b - SLICE_INSET_MM)
+    # depths are measured in the sections' planes, the faces' just inside the part (the
+    # rigid gear's axial range: a pancake drive's internal gears span part of 0..b)
+    zr = rigid_mesh.vertices[:, 2]
+    z_lo, z_hi = max(0.0, float(zr.min())), min(b, float(zr.max()))
+    z_cut = np.clip(zs, z_lo + SLICE_INSET_MM, z_hi - SLICE_INSET_MM)
     step = DEPTH_STEP_FRACTION * design.check.mesh_tolerance_mm
     rigid_seg = [_segments(rigid.slice(float(z))) for z in z_cut] if depths else []
     n_a, n_s = len(thetas), len(zs)

@@ -22,20 +22,29 @@ if TYPE_CHECKING:                                  # pragma: no cover - typing o
     from hd_cad.sections.rigid import RigidSection
 
 
-def plot_check_angles(d2: "Check2D", settings: "CheckSettings", d3=None) -> "Figure":
+def plot_check_angles(d2: "Check2D", settings: "CheckSettings", d3=None, *,
+                      meshes=None) -> "Figure":
     """Penetration, least clearance and teeth in contact per section against the angle
-    (the 3D engine's overlap volume below, where it ran)."""
+    (the 3D engine's overlap volume below, where it ran).
+
+    ``meshes``: for a drive with several meshes (a pancake drive), [(mesh name, Check2D,
+    Check3D or None), ...] drawn together, each line named by its mesh (``d2``/``d3`` are
+    then not drawn again)."""
     from matplotlib.ticker import MaxNLocator
 
-    rows = 4 if d3 is not None else 3
+    held = list(meshes) if meshes else [(None, d2, d3)]
+    with3d = any(m[2] is not None for m in held)
+    rows = 4 if with3d else 3
     fig = _new_figure(8.0, 2.2 * rows)
     axes = fig.subplots(rows, 1, sharex=True)
-    th = d2.theta_deg
-    for si, z in enumerate(d2.z_mm):
-        label = f"z = {z:.2f} mm (k = {d2.k_section[si]:.4f})"
-        axes[0].plot(th, 1e3 * d2.penetration_mm[:, si], lw=1.0, label=label)
-        axes[1].plot(th, 1e3 * d2.min_clearance_mm[:, si], lw=1.0, label=label)
-        axes[2].step(th, d2.teeth_in_contact[:, si], where="mid", lw=1.0, label=label)
+    for name, d2, _ in held:
+        th = d2.theta_deg
+        lead = f"{name}, " if name else ""
+        for si, z in enumerate(d2.z_mm):
+            label = f"{lead}z = {z:.2f} mm (k = {d2.k_section[si]:.4f})"
+            axes[0].plot(th, 1e3 * d2.penetration_mm[:, si], lw=1.0, label=label)
+            axes[1].plot(th, 1e3 * d2.min_clearance_mm[:, si], lw=1.0, label=label)
+            axes[2].step(th, d2.teeth_in_contact[:, si], where="mid", lw=1.0, label=label)
     axes[0].axhline(1e3 * settings.penetration_threshold_mm, color="k", ls="--", lw=0.8,
                     label="threshold")
     axes[0].set_ylabel("2D penetration (µm)")
@@ -43,22 +52,30 @@ def plot_check_angles(d2: "Check2D", settings: "CheckSettings", d3=None) -> "Fig
     axes[1].set_ylabel("least clearance (µm)")
     axes[2].set_ylabel(f"teeth within\n{1e3 * settings.contact_tolerance_mm:g} µm")
     axes[2].yaxis.set_major_locator(MaxNLocator(integer=True))     # whole teeth
-    if d3 is not None:
-        t3 = np.asarray(d3.theta_deg)
-        for si, z in enumerate(d2.z_mm):
-            axes[3].plot(t3, d3.section_volume_mm3[:, si], "o-", ms=3, lw=0.8,
-                         label=f"z = {z:.2f} mm slab")
-        axes[3].plot(t3, d3.overlap_volume_mm3, "k.-", lw=0.8, label="whole part")
+    if with3d:
+        for name, d2, d3 in held:
+            if d3 is None:
+                continue
+            lead = f"{name}, " if name else ""
+            t3 = np.asarray(d3.theta_deg)
+            for si, z in enumerate(d2.z_mm):
+                axes[3].plot(t3, d3.section_volume_mm3[:, si], "o-", ms=3, lw=0.8,
+                             label=f"{lead}z = {z:.2f} mm slab")
+            axes[3].plot(t3, d3.overlap_volume_mm3, ".-", lw=0.8,
+                         label=f"{lead}whole part" if name else "whole part",
+                         **({} if name else {"color": "k"}))
         axes[3].axhline(settings.overlap_volume_threshold_mm3, color="k", ls="--", lw=0.8,
                         label="threshold")
         axes[3].set_ylabel("3D overlap (mm³)")
     for ax in axes:
         ax.grid(True, lw=0.3)
     axes[0].legend(fontsize=7, loc="upper right")
-    if d3 is not None:
+    if with3d:
         axes[3].legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel("wave-generator angle (deg)")
-    axes[0].set_title("Interference check: every tooth at each wave-generator angle")
+    names = [name for name, *_ in held if name]
+    axes[0].set_title("Interference check: every tooth at each wave-generator angle"
+                      + (f"\n({' and '.join(names)})" if names else ""))
     return fig
 
 
@@ -106,11 +123,14 @@ def _closest_rigid_point(design, rs, cell, wave, theta_rad: float, tooth: int):
 
 def plot_worst_pose(design: "Design", rs: "RigidSection", cell: "ToothCell",
                     theta_rad: float, z_mm: float, tooth: int, clearance_mm: float,
-                    tol_mm: float = 0.002, neighbours: int = 2) -> "Figure":
+                    tol_mm: float = 0.002, neighbours: int = 2,
+                    mesh: str | None = None) -> "Figure":
     """The meshing zone around ``tooth`` at ``theta_rad`` and section ``z_mm``: the rigid
     gear's material (grey) and the deformed flexspline teeth (blue; the worst in red),
     with an inset magnifying the closest (or deepest) point of the rigid boundary, and a
-    legend naming each colour."""
+    legend naming each colour. ``mesh``: the internal gear's mesh, named in the title
+    (a pancake drive's "circular_spline" or "dynamic_spline"; ``design`` and ``rs`` are
+    then that mesh's)."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -140,7 +160,8 @@ def plot_worst_pose(design: "Design", rs: "RigidSection", cell: "ToothCell",
     ax.set_ylabel("y2 (mm)")
     verdict = (f"penetration {-1e3 * clearance_mm:.3f} µm" if clearance_mm < 0
                else f"least clearance {1e3 * clearance_mm:.3f} µm")
-    ax.set_title(f"Worst pose: tooth {tooth} at {math.degrees(theta_rad):.2f} deg, "
+    ax.set_title(("" if mesh is None else f"{mesh}: ")
+                 + f"Worst pose: tooth {tooth} at {math.degrees(theta_rad):.2f} deg, "
                  f"z = {z_mm:.2f} mm: {verdict} (+)", fontsize=9)
     ax.grid(True, lw=0.3)
     # the inset: outlines at 0.01 µm chords, a window a few clearances wide

@@ -41,10 +41,18 @@ class Case:
     overlap_volume_mm3: float | None = None      # the section's slab
     depth_3d_mm: float | None = None             # rigid surface into the flexspline, here
     failures: tuple[str, ...] = ()
+    #: the internal gear meshed (hd_cad.drive): "circular_spline" or "dynamic_spline"
+    mesh: str = "circular_spline"
 
     @property
     def name(self) -> str:
         return f"angle {self.angle_deg:8.3f} deg, z {self.z_mm:7.3f} mm"
+
+    @property
+    def mesh_name(self) -> str:
+        """:attr:`name` led by the mesh ("dynamic_spline: angle ..."), for a drive with
+        more than one mesh."""
+        return f"{self.mesh}: {self.name}"
 
 
 @dataclass(frozen=True)
@@ -60,6 +68,26 @@ class WorstPose:
     penetration_mm: float
     overlap_volume_mm3: float | None
     case: Case = field(repr=False)
+    mesh: str = "circular_spline"
+
+
+@dataclass(frozen=True)
+class MeshCheck:
+    """One mesh of the drive as checked: ``name`` ("circular_spline", "dynamic_spline"),
+    the internal gear's ``part`` and ``teeth``, its axial range ``z_lo_mm`` .. ``z_hi_mm``,
+    the ``design`` as the model sees the mesh (:class:`hd_cad.drive.GearMesh`), and the
+    engines' arrays, the gear's section and the meshes (None without 3D angles)."""
+
+    name: str
+    part: str
+    teeth: int
+    z_lo_mm: float
+    z_hi_mm: float
+    design: Any = field(repr=False)
+    check_2d: Check2D | None = field(default=None, repr=False)
+    check_3d: "Check3D | None" = field(default=None, repr=False)
+    rigid_section: Any = field(default=None, repr=False)
+    meshes: "CheckMeshes | None" = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)
@@ -89,6 +117,29 @@ class CheckReport:
     check_3d: "Check3D | None" = field(default=None, repr=False, compare=False)
     rigid_section: Any = field(default=None, repr=False, compare=False)
     meshes: "CheckMeshes | None" = field(default=None, repr=False, compare=False)
+    #: one per mesh of the drive (hd_cad.drive.drive_meshes): its gear, axial range and the
+    #: engines' results; the fields above (check_2d, ..., meshes) are the first mesh's
+    mesh_checks: tuple["MeshCheck", ...] = field(default=(), repr=False, compare=False)
+    #: a coning flexspline's compensation and per-section figures
+    #: (:func:`hd_cad.check.coning.section_summary`); None where nothing cones
+    coning: dict[str, Any] | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def multi_mesh(self) -> bool:
+        """Whether the drive has more than one mesh (a pancake drive)."""
+        return len({c.mesh for c in self.cases}) > 1 or len(self.mesh_checks) > 1
+
+    def mesh_check(self, mesh: str) -> "MeshCheck | None":
+        """The :class:`MeshCheck` of the mesh called ``mesh`` (None if not held)."""
+        return next((m for m in self.mesh_checks if m.name == mesh), None)
+
+    def mesh_cases(self, mesh: str) -> tuple[Case, ...]:
+        return tuple(c for c in self.cases if c.mesh == mesh)
+
+    @property
+    def mesh_names(self) -> tuple[str, ...]:
+        """The meshes the cases cover, in order."""
+        return tuple(dict.fromkeys(c.mesh for c in self.cases))
 
     @property
     def failed(self) -> tuple[Case, ...]:
@@ -101,37 +152,61 @@ class CheckReport:
     @property
     def worst(self) -> WorstPose:
         """The least-clearance case (what the summary line and check_worst_pose.png show)."""
-        c = min(self.cases, key=lambda c: c.min_clearance_mm)
+        return self.worst_of(self.cases)
+
+    def worst_of(self, cases) -> WorstPose:
+        """The least-clearance pose among ``cases`` (of one mesh)."""
+        c = min(cases, key=lambda c: c.min_clearance_mm)
         return WorstPose(angle_deg=c.angle_deg, z_mm=c.z_mm, tooth=c.worst_tooth,
                          min_clearance_mm=c.min_clearance_mm, penetration_mm=c.penetration_mm,
-                         overlap_volume_mm3=self.overlap_volume_at(c.angle_deg), case=c)
+                         overlap_volume_mm3=self.overlap_volume_at(c.angle_deg, c.mesh),
+                         case=c, mesh=c.mesh)
 
-    def overlap_volume_at(self, angle_deg: float) -> float | None:
-        """The 3D overlap volume (mm^3, all sections) at one of the 3D angles, else None."""
+    def overlap_volume_at(self, angle_deg: float, mesh: str | None = None) -> float | None:
+        """The 3D overlap volume (mm^3, all sections) at one of the 3D angles, else None;
+        ``mesh``: of that mesh only (default: the worst case's mesh)."""
+        mesh = mesh if mesh is not None else min(
+            self.cases, key=lambda c: c.min_clearance_mm).mesh
         vols = [c.overlap_volume_mm3 for c in self.cases
-                if c.angle_deg == angle_deg and c.overlap_volume_mm3 is not None]
+                if c.angle_deg == angle_deg and c.overlap_volume_mm3 is not None
+                and c.mesh == mesh]
         return float(sum(vols)) if vols else None
 
     @property
     def mesh_pose_deg(self) -> float:
         """The pose the report's meshes show (:meth:`worst_pose_meshes`, ``--save-overlaps``):
         the 3D angle with the largest overlap volume when the 3D engine found one, else the
-        least-clearance pose :attr:`worst`."""
-        with3d = [c for c in self.cases if c.overlap_volume_mm3 is not None]
-        if with3d:
-            angles = sorted({c.angle_deg for c in with3d})
-            vols = [self.overlap_volume_at(a) for a in angles]
-            i = int(np.argmax(vols))
-            if vols[i] > 0.0:
-                return angles[i]
-        return self.worst.angle_deg
+        least-clearance pose :attr:`worst` (in the mesh of :attr:`mesh_pose_mesh`)."""
+        return self._mesh_pose()[1]
+
+    @property
+    def mesh_pose_mesh(self) -> str:
+        """The mesh (internal gear) of :attr:`mesh_pose_deg`."""
+        return self._mesh_pose()[0]
+
+    def _mesh_pose(self) -> tuple[str, float]:
+        best = None
+        for mesh in self.mesh_names:
+            with3d = [c for c in self.mesh_cases(mesh) if c.overlap_volume_mm3 is not None]
+            for a in sorted({c.angle_deg for c in with3d}):
+                v = self.overlap_volume_at(a, mesh)
+                if v > 0.0 and (best is None or v > best[0]):
+                    best = (v, mesh, a)
+        if best is not None:
+            return best[1], best[2]
+        w = self.worst
+        return w.mesh, w.angle_deg
 
     def worst_pose_meshes(self):
         """The meshes at :attr:`mesh_pose_deg` (a :class:`hd_cad.check.run.PoseMeshes`:
-        ``deformed_flexspline``, ``rigid_gear``, ``overlap`` as ``trimesh.Trimesh``; the
-        overlap empty when there is none), or None when the check ran no 3D angles. Costs
-        one warp and one boolean the first time."""
-        return None if self.meshes is None else self.meshes.at(self.mesh_pose_deg)
+        ``deformed_flexspline``, ``rigid_gear`` (the internal gear of
+        :attr:`mesh_pose_mesh`), ``overlap`` as ``trimesh.Trimesh``; the overlap empty when
+        there is none), or None when the check ran no 3D angles. Costs one warp and one
+        boolean the first time."""
+        mesh, angle = self._mesh_pose()
+        held = self.mesh_check(mesh)
+        meshes = held.meshes if held is not None else self.meshes
+        return None if meshes is None else meshes.at(angle)
 
     def worst_summary(self) -> dict[str, Any]:
         """check.json's ``worst``: the deepest 2D penetration (else the least clearance),
@@ -147,6 +222,25 @@ class CheckReport:
                                                            key=lambda c: c.overlap_volume_mm3))
         return out
 
+    def meshes_summary(self) -> list[dict[str, Any]]:
+        """check.json's ``meshes``: per mesh of the drive its name, internal gear (part,
+        teeth, axial range), verdict and least-clearance case."""
+        out = []
+        for mesh in self.mesh_names:
+            cs = self.mesh_cases(mesh)
+            held = self.mesh_check(mesh)
+            row: dict[str, Any] = {"name": mesh}
+            if held is not None:
+                row.update(part=held.part, teeth=held.teeth, z_lo_mm=held.z_lo_mm,
+                           z_hi_mm=held.z_hi_mm)
+            row.update(passed=not any(c.failures for c in cs), n_cases=len(cs),
+                       n_failed=sum(bool(c.failures) for c in cs),
+                       least_clearance=_case_dict(min(cs, key=lambda c: c.min_clearance_mm)),
+                       teeth_in_contact_min=min(c.teeth_in_contact for c in cs),
+                       teeth_in_contact_max=max(c.teeth_in_contact for c in cs))
+            out.append(row)
+        return out
+
     def to_dict(self) -> dict[str, Any]:
         s = self.settings
         return {
@@ -160,9 +254,11 @@ class CheckReport:
             "seconds_3d": self.seconds_3d,
             "mesh": self.mesh_info,
             "worst": self.worst_summary(),
+            "meshes": self.meshes_summary(),
             "cases": [_case_dict(c) for c in self.cases],
             **({} if self.parts_provenance is None
                else {"parts_provenance": self.parts_provenance}),
+            **({} if self.coning is None else {"coning": self.coning}),
         }
 
     def junit_xml(self, suite: str = "hd-cad check") -> str:
@@ -175,8 +271,11 @@ class CheckReport:
         for k, v in self.to_dict()["settings"].items():
             ET.SubElement(props, "property", name=k, value=str(v))
         ET.SubElement(props, "property", name="parts", value=self.parts_source)
-        for c in self.cases:
-            tc = ET.SubElement(ts, "testcase", classname="hd_cad.check", name=c.name)
+        multi = self.multi_mesh
+        for c in self.cases:     # a drive with two meshes names the mesh of each case
+            tc = ET.SubElement(ts, "testcase",
+                               classname=f"hd_cad.check.{c.mesh}" if multi else "hd_cad.check",
+                               name=c.mesh_name if multi else c.name)
             if c.failures:
                 f = ET.SubElement(tc, "failure", message="; ".join(c.failures),
                                   type="interference")
@@ -209,9 +308,11 @@ def _case_dict(c: Case) -> dict[str, Any]:
 
 def build_report(settings: CheckSettings, d2: Check2D, d3=None, *, parts_source: str,
                  seconds_2d: float, seconds_3d: float | None = None,
-                 mesh_info: dict[str, Any] | None = None) -> CheckReport:
+                 mesh_info: dict[str, Any] | None = None,
+                 mesh: str = "circular_spline") -> CheckReport:
     """Combine the engines' results into cases and verdicts. ``d3``: a
-    :class:`hd_cad.check.engine3d.Check3D` on a subset of ``d2``'s angles, or None."""
+    :class:`hd_cad.check.engine3d.Check3D` on a subset of ``d2``'s angles, or None;
+    ``mesh``: the mesh the cases are of (:attr:`Case.mesh`)."""
     pen = d2.penetration_mm
     clear = d2.min_clearance_mm
     contact = d2.teeth_in_contact
@@ -248,7 +349,7 @@ def build_report(settings: CheckSettings, d2: Check2D, d3=None, *, parts_source:
                               worst_tooth=int(worst_tooth[a, si]),
                               overlap_area_mm2=float(d2.overlap_area_mm2[a, si]),
                               overlap_volume_mm3=vol, depth_3d_mm=depth,
-                              failures=tuple(fails)))
+                              failures=tuple(fails), mesh=mesh))
     return CheckReport(settings=settings, cases=tuple(cases), parts_source=parts_source,
                        n_teeth=int(d2.clearance_mm.shape[2]), seconds_2d=seconds_2d,
                        seconds_3d=seconds_3d, mesh_info=mesh_info or {})

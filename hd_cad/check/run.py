@@ -27,8 +27,18 @@ import numpy as np
 from hd_cad.check.mesh import Mesh, MeshInputError, to_manifold
 from hd_cad.errors import HdCadError
 
-#: The STEP files ``parts_dir`` must hold (``hd-cad build`` writes them).
+#: The STEP files ``parts_dir`` must hold (``hd-cad build`` writes them); a pancake drive's
+#: add its dynamic spline's (:func:`part_files`).
 PART_FILES = {"flexspline": "flexspline.step", "rigid_gear": "rigid_gear.step"}
+
+
+def part_files(design) -> dict[str, str]:
+    """The STEP files the 3D check of ``design`` reads from a ``parts_dir``: the
+    flexspline's and each internal gear's (:func:`hd_cad.drive.drive_meshes`)."""
+    from hd_cad.drive import drive_meshes
+    out = {"flexspline": "flexspline.step"}
+    out.update({m.part: f"{m.part}.step" for m in drive_meshes(design)})
+    return out
 
 
 # --------------------------------------------------------------------------- trimesh
@@ -123,11 +133,11 @@ class CheckMeshes:
 def verify_parts(design, parts_dir, *, foreign_parts: bool = False,
                  log: Callable[[str], None] | None = None):
     """The ``parts_dir`` folder checked before any work (:func:`hd_cad.io.provenance.verify_parts`
-    on :data:`PART_FILES`): a :class:`~hd_cad.io.provenance.PartsCheck`, or HdCadError
+    on :func:`part_files`): a :class:`~hd_cad.io.provenance.PartsCheck`, or HdCadError
     naming what is wrong. With ``foreign_parts`` a mismatch is only a warning (through
     ``log``)."""
     from hd_cad.io.provenance import verify_parts as verify
-    found = verify(parts_dir, design, PART_FILES, allow_foreign=foreign_parts,
+    found = verify(parts_dir, design, part_files(design), allow_foreign=foreign_parts,
                    label=f"--parts {parts_dir}")
     if found.foreign and log is not None:
         log(f"hd-cad check: warning: --foreign-parts: checking foreign parts in {parts_dir}: "
@@ -144,13 +154,18 @@ def _parts_source(found, label: str | None) -> str:
     return label
 
 
-def _given_meshes(meshes) -> dict[str, Mesh]:
+def _given_meshes(meshes, design=None) -> dict[str, Mesh]:
     if isinstance(meshes, Mapping):
-        try:
-            pair = (meshes["flexspline"], meshes["rigid_gear"])
-        except KeyError as exc:
-            raise MeshInputError(f"meshes: needs 'flexspline' and 'rigid_gear', "
-                                 f"missing {exc}") from None
+        wanted = list(part_files(design)) if design is not None else ["flexspline",
+                                                                       "rigid_gear"]
+        missing = [n for n in wanted if n not in meshes]
+        if missing:
+            raise MeshInputError(f"meshes: needs {', '.join(map(repr, wanted))}, missing "
+                                 f"{', '.join(map(repr, missing))}")
+        return {n: _as_mesh(meshes[n], f"meshes[{n!r}]") for n in wanted}
+    if design is not None and len(part_files(design)) > 2:
+        raise MeshInputError("meshes: a pancake drive needs a mapping {'flexspline': ..., "
+                             "'rigid_gear': ..., 'dynamic_spline': ...}")
     else:
         try:
             pair = tuple(meshes)
@@ -163,18 +178,31 @@ def _given_meshes(meshes) -> dict[str, Mesh]:
             "rigid_gear": _as_mesh(pair[1], "meshes['rigid_gear']")}
 
 
-def _part_meshes(design, found, rs, log) -> dict[str, Mesh]:
+def _part_meshes(design, found, sections, log) -> dict[str, Mesh]:
     """Flexspline and rigid-gear meshes at the check's mesh tolerance (of the verified
-    STEP files ``found``, else built from the design)."""
+    STEP files ``found``: every part of :func:`part_files`; else built from the design:
+    the flexspline and the gears of ``sections`` ({part: RigidSection}), the others later
+    by :func:`_gear_mesh`)."""
     from hd_cad.cad.mesh import mesh_from_step, part_meshes
 
     tol = design.check.mesh_tolerance_mm
     if found is None:
         log("hd-cad check: building and meshing the parts of the design")
-        flex, rigid = part_meshes(design, section=rs, tolerance_mm=tol)
-        return {"flexspline": flex, "rigid_gear": rigid}
+        if set(sections) == {"rigid_gear"}:
+            flex, rigid = part_meshes(design, section=sections["rigid_gear"],
+                                      tolerance_mm=tol)
+            return {"flexspline": flex, "rigid_gear": rigid}
+        from hd_cad.cad.mesh import flexspline_mesh
+        return {"flexspline": flexspline_mesh(design, tol)}
     log(f"hd-cad check: meshing the STEP files in {found.folder}")
     return {n: Mesh(*mesh_from_step(p, tol)) for n, p in found.paths.items()}
+
+
+def _gear_mesh(gm, rs, tol_mm: float, log) -> Mesh:
+    """The internal gear of mesh ``gm`` built from the design and meshed."""
+    from hd_cad.cad.mesh import internal_gear_mesh
+    log(f"hd-cad check: building and meshing the {gm.part}")
+    return internal_gear_mesh(gm, section=rs, tolerance_mm=tol_mm)
 
 
 def _mesh_info(d3, tol_mm: float) -> dict:
@@ -218,18 +246,24 @@ def check(design, *, parts_dir: str | Path | None = None, foreign_parts: bool = 
 
     Args:
         design: a :class:`~hd_cad.design.Design`; its ``check`` table gives the angles,
-            3D angles, sections, tolerances and thresholds.
+            3D angles, sections, tolerances and thresholds. Every mesh of the drive is
+            checked (:func:`hd_cad.drive.drive_meshes`: the circular spline, and for a
+            pancake drive the dynamic spline too, each on its own axial range); the
+            report's cases name their mesh and the verdict covers all.
         parts_dir: a folder with the STEP files ``hd-cad build`` wrote
-            (:data:`PART_FILES`) to check in 3D instead of parts built from the design;
+            (:func:`part_files`) to check in 3D instead of parts built from the design;
             verified before any other work (the files there, unchanged, built from
             ``design``: :func:`verify_parts`; HdCadError otherwise).
         foreign_parts: with ``parts_dir``, check parts that fail that verification (a
             warning through ``log``; ``parts_source`` starts with "foreign parts").
         rigid_section: the rigid gear's 2D section the check is against (default: the
-            design's own, :func:`hd_cad.sections.rigid.rigid_gear_section`); the rigid
+            design's own, :func:`hd_cad.sections.drive.gear_section`); the rigid
             gear built for the 3D check (without ``parts_dir``/``meshes``) is made from it.
+            A mapping gives sections by mesh name or part (``{"dynamic_spline": ...}``);
+            the meshes it leaves out get their own.
         meshes: the 3D check's meshes, instead of building or reading them:
-            ``{"flexspline": ..., "rigid_gear": ...}`` or a pair, each a
+            ``{"flexspline": ..., "rigid_gear": ...}`` (a pancake drive's with
+            ``"dynamic_spline"``, placed on its axial range) or a pair, each a
             ``trimesh.Trimesh`` or :class:`~hd_cad.check.mesh.Mesh` (closed, part frames).
         parts_label: how ``parts_source`` names the ``parts_dir`` files (default "STEP
             files in DIR").
@@ -240,7 +274,8 @@ def check(design, *, parts_dir: str | Path | None = None, foreign_parts: bool = 
     Returns:
         a frozen :class:`~hd_cad.check.report.CheckReport` (cases, ``passed`` /
         ``failed``, ``worst``, ``parts_source``, ``parts_provenance``, timings,
-        ``mesh_info``, the engines' arrays, ``meshes``).
+        ``mesh_info``, the engines' arrays, ``meshes``: the first mesh's; all meshes'
+        in ``mesh_checks``).
 
     Raises:
         HdCadError: a bad ``parts_dir``, a ``[check]`` setting out of range, bad meshes
@@ -256,46 +291,103 @@ def check(design, *, parts_dir: str | Path | None = None, foreign_parts: bool = 
     # the parts folder first of all: a wrong one is refused before any 2D work (or import)
     found = None if parts_dir is None else verify_parts(
         design, parts_dir, foreign_parts=foreign_parts, log=log)
-    given = None if meshes is None else _given_meshes(meshes)
-    from hd_cad.check.engine2d import check_2d, tooth_cell, wave_angles_rad
+    given = None if meshes is None else _given_meshes(meshes, design)
+    from hd_cad.check.engine2d import check_2d, wave_angles_rad
+    from hd_cad.check.compensation import section_teeth
     from hd_cad.check.report import angles_3d_index, build_report
-    from hd_cad.sections.rigid import rigid_gear_section
+    from hd_cad.check.mesh import crop_to_slab
+    from hd_cad.drive import drive_meshes
 
     s = design.check
     s.check(design.gear)
-    rs = rigid_section if rigid_section is not None else rigid_gear_section(design)
-    cell = tooth_cell(design)
-    log(f"hd-cad check: 2D, {design.gear.z_flexspline} teeth at {s.angles} angles x "
-        f"{s.sections} sections")
+    gear_meshes = drive_meshes(design)
+    multi = len(gear_meshes) > 1
     idx = angles_3d_index(s.angles, s.angles_3d)
-    t0 = time.perf_counter()
-    d2 = check_2d(design, rs, cell=cell, area_angles=idx)    # areas where 3D compares
-    t2 = time.perf_counter() - t0
-    d3, t3, mesh_info, held = None, None, {}, None
-    if s.angles_3d > 0:
-        from hd_cad.check.engine3d import check_3d, prepare_flexspline
+    parts, source = None, "2D only (no 3D angles)"
+    done: list = []
+    for k, gm in enumerate(gear_meshes):
+        mdesign = gm.design
+        rs = _given_section(rigid_section, gm, k)
+        what = (f" with the {gm.name} ({gm.z_rigid} teeth, z = {gm.z_lo_mm:g}.."
+                f"{gm.z_hi_mm:g} mm)")
+        log(f"hd-cad check: 2D{what if multi else ''}, {design.gear.z_flexspline} teeth at "
+            f"{s.angles} angles x {s.sections} sections")
         t0 = time.perf_counter()
-        if given is not None:
-            parts, source = given, "meshes given to hd_cad.check.run.check"
-        else:
-            parts = _part_meshes(design, found, rs, log)
-            source = ("built from the design" if found is None
-                      else _parts_source(found, parts_label))
-        log(f"hd-cad check: 3D, meshes at {len(idx)} angles")
-        flex = prepare_flexspline(design, parts["flexspline"], z_sections_mm=d2.z_mm)
-        d3 = check_3d(design, flex, parts["rigid_gear"], wave_angles_rad(s.angles)[idx],
-                      d2.z_mm, progress=progress)
-        t3 = time.perf_counter() - t0
-        mesh_info = _mesh_info(d3, s.mesh_tolerance_mm)
-        held = CheckMeshes(design=design, flexspline_mesh=parts["flexspline"],
-                           rigid_gear_mesh=parts["rigid_gear"], prepared=flex)
-    else:
-        source = "2D only (no 3D angles)"
-    report = build_report(s, d2, d3, parts_source=source, seconds_2d=t2, seconds_3d=t3,
-                          mesh_info=mesh_info)
+        # the sections lie in the gear's axial range (check.deformation.section_positions_mm)
+        # each section with its own tooth (axial coning compensation); areas where 3D compares
+        d2 = check_2d(mdesign, rs, area_angles=idx, teeth=section_teeth(mdesign))
+        t2 = time.perf_counter() - t0
+        d3, t3, mesh_info, held = None, None, {}, None
+        if s.angles_3d > 0:
+            from hd_cad.check.engine3d import check_3d, prepare_flexspline
+            t0 = time.perf_counter()
+            if parts is None:
+                if given is not None:
+                    parts, source = given, "meshes given to hd_cad.check.run.check"
+                else:
+                    parts = _part_meshes(design, found, {gm.part: rs}, log)
+                    source = ("built from the design" if found is None
+                              else _parts_source(found, parts_label))
+            if gm.part not in parts:            # built from the design: this gear's mesh
+                parts[gm.part] = _gear_mesh(gm, rs, s.mesh_tolerance_mm, log)
+            log(f"hd-cad check: 3D{what if multi else ''}, meshes at {len(idx)} angles")
+            flex_mesh = parts["flexspline"]
+            if multi:                           # the ring where this gear meshes
+                flex_mesh = crop_to_slab(flex_mesh, gm.z_lo_mm, gm.z_hi_mm)
+            flex = prepare_flexspline(mdesign, flex_mesh, z_sections_mm=d2.z_mm)
+            step = None if progress is None else (
+                lambda i, n, k=k: progress(k * n + i, n * len(gear_meshes)))
+            d3 = check_3d(mdesign, flex, parts[gm.part], wave_angles_rad(s.angles)[idx],
+                          d2.z_mm, progress=step)
+            t3 = time.perf_counter() - t0
+            mesh_info = _mesh_info(d3, s.mesh_tolerance_mm)
+            held = CheckMeshes(design=mdesign, flexspline_mesh=flex_mesh,
+                               rigid_gear_mesh=parts[gm.part], prepared=flex)
+        report = build_report(s, d2, d3, parts_source=source, seconds_2d=t2, seconds_3d=t3,
+                              mesh_info=mesh_info, mesh=gm.name)
+        done.append((gm, rs, d2, d3, held, report))
+    return _combined(done, found)
+
+
+def _given_section(rigid_section, gm, k: int):
+    """The section the check of mesh ``gm`` (the ``k``-th) is against: ``rigid_section``
+    (a RigidSection: the circular spline's; a mapping: by mesh name or part) or the gear's
+    own (:func:`hd_cad.sections.drive.gear_section`)."""
+    from hd_cad.sections.drive import gear_section
+    if isinstance(rigid_section, Mapping):
+        rs = rigid_section.get(gm.name, rigid_section.get(gm.part))
+        return rs if rs is not None else gear_section(gm)
+    if rigid_section is not None and k == 0:
+        return rigid_section
+    return gear_section(gm)
+
+
+def _combined(done, found):
+    """One report over the meshes checked: every mesh's cases (each naming its mesh), the
+    verdict over all, the first mesh's arrays in the single-mesh fields, and
+    ``mesh_checks``."""
+    from hd_cad.check.report import MeshCheck
+    first = done[0]
+    report = first[5]
+    checks = tuple(MeshCheck(name=gm.name, part=gm.part, teeth=gm.z_rigid, z_lo_mm=gm.z_lo_mm,
+                             z_hi_mm=gm.z_hi_mm, design=gm.design, check_2d=d2, check_3d=d3,
+                             rigid_section=rs, meshes=held)
+                   for gm, rs, d2, d3, held, _ in done)
+    if len(done) > 1:
+        reports = [r for *_, r in done]
+        t3 = [r.seconds_3d for r in reports if r.seconds_3d is not None]
+        info = dict(report.mesh_info)
+        if info:
+            info["by_mesh"] = {gm.name: r.mesh_info for gm, *_, r in done}
+        report = replace(report, cases=tuple(c for r in reports for c in r.cases),
+                         seconds_2d=sum(r.seconds_2d for r in reports),
+                         seconds_3d=sum(t3) if t3 else None, mesh_info=info)
+    gm, rs, d2, d3, held, _ = first
+    from hd_cad.check.coning import section_summary
     return replace(report, parts_provenance=None if found is None else found.to_dict(),
-                   check_2d=d2, check_3d=d3, rigid_section=rs, meshes=held)
+                   check_2d=d2, check_3d=d3, rigid_section=rs, meshes=held,
+                   mesh_checks=checks, coning=section_summary(gm.design, d2))
 
 
-__all__ = ["PART_FILES", "CheckMeshes", "PoseMeshes", "check", "from_trimesh", "progress_bar",
-           "to_trimesh", "verify_parts"]
+__all__ = ["PART_FILES", "CheckMeshes", "PoseMeshes", "check", "from_trimesh", "part_files",
+           "progress_bar", "to_trimesh", "verify_parts"]

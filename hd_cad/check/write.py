@@ -27,6 +27,16 @@ def summary_line(report) -> str:
     w = report.worst
     verdict = "PASS" if report.passed else f"FAIL ({len(report.failed)} of " \
                                           f"{len(report.cases)} cases)"
+    if report.multi_mesh:      # a pancake drive: each mesh's least clearance and contacts
+        parts = []
+        for mesh in report.mesh_names:
+            cs = report.mesh_cases(mesh)
+            m = report.worst_of(cs)
+            parts.append(f"{mesh} {1e3 * m.min_clearance_mm:.3f} um (tooth {m.tooth} at "
+                         f"{m.angle_deg:.2f} deg, z = {m.z_mm:.2f} mm; teeth in contact "
+                         f"{min(c.teeth_in_contact for c in cs)}.."
+                         f"{max(c.teeth_in_contact for c in cs)})")
+        return f"interference check {verdict}: least clearance " + ", ".join(parts)
     return (f"interference check {verdict}: least clearance {1e3 * w.min_clearance_mm:.3f} um "
             f"(tooth {w.tooth} at {w.angle_deg:.2f} deg, z = {w.z_mm:.2f} mm), teeth in "
             f"contact {min(c.teeth_in_contact for c in report.cases)}.."
@@ -46,14 +56,22 @@ def write_check(stage, design, report, *, save_overlaps: bool = False) -> list[s
     s = report.settings
     stage.write_json("check.json", json_safe(report.to_dict()))
     stage.write_text("junit.xml", report.junit_xml())
-    stage.save_figure("check_angles.png", plot_check_angles(report.check_2d, s,
-                                                            report.check_3d))
-    rs = report.rigid_section if report.rigid_section is not None \
-        else rigid_gear_section(design)
     w = report.worst
+    if report.multi_mesh:      # a pancake drive: both meshes in one figure, named
+        held = [(m.name, m.check_2d, m.check_3d) for m in report.mesh_checks]
+        stage.save_figure("check_angles.png", plot_check_angles(
+            held[0][1], s, held[0][2], meshes=held))
+        worst = report.mesh_check(w.mesh)
+        pose_design, rs = worst.design, worst.rigid_section
+    else:
+        pose_design = design
+        stage.save_figure("check_angles.png", plot_check_angles(report.check_2d, s,
+                                                                report.check_3d))
+        rs = report.rigid_section if report.rigid_section is not None \
+            else rigid_gear_section(design)
     stage.save_figure("check_worst_pose.png", plot_worst_pose(
-        design, rs, tooth_cell(design), math.radians(w.angle_deg), w.z_mm, w.tooth,
-        w.min_clearance_mm))
+        pose_design, rs, tooth_cell(pose_design), math.radians(w.angle_deg), w.z_mm, w.tooth,
+        w.min_clearance_mm, mesh=w.mesh if report.multi_mesh else None))
     names = list(CHECK_FILES)
     if save_overlaps:
         names += write_overlaps(stage, design, report)
@@ -109,6 +127,9 @@ def write_overlaps(stage, design, report) -> list[str]:
     pose = report.worst_pose_meshes()
     if pose is None:
         raise ValueError("write_overlaps: the check ran no 3D angles, there are no meshes")
+    held = report.mesh_check(report.mesh_pose_mesh) if report.multi_mesh else None
+    if held is not None:       # a pancake drive: the pose is of that mesh's gear
+        design = held.design
     lo, hi = crop_box(design, report, pose)
     for name, tm in zip(OVERLAP_FILES, (pose.overlap, _crop(pose.deformed_flexspline, lo, hi),
                                         _crop(pose.rigid_gear, lo, hi))):

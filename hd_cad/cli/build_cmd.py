@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from hd_cad.cad.build import FORMATS, PARTS, STL_TOLERANCE_MM
+from hd_cad.cad.build import ALL_PARTS, FORMATS, STL_TOLERANCE_MM
 from hd_cad.cli.argtypes import number_above
 
 
@@ -24,8 +24,10 @@ _positive_mm = number_above(0.0, inclusive=False)
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--parts", type=_choices(PARTS, "--parts"), default=PARTS,
-                   help="comma-separated parts (default: all three)")
+    p.add_argument("--parts", type=_choices(ALL_PARTS, "--parts"), default=None,
+                   help="comma-separated parts (default: every part of the design's kind: "
+                        "flexspline, rigid_gear, wave_generator and, for a pancake drive, "
+                        "dynamic_spline)")
     p.add_argument("--formats", type=_choices(FORMATS, "--formats"), default=FORMATS,
                    help="comma-separated formats (default: step,stl,dxf)")
     p.add_argument("--stl-tolerance", type=_positive_mm, default=STL_TOLERANCE_MM, metavar="MM",

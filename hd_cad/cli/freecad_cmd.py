@@ -11,7 +11,7 @@ import argparse
 import os
 import sys
 
-from hd_cad.io.freecad_macro import FCSTD_NAME, MACRO_NAME, PARTS
+from hd_cad.io.freecad_macro import FCSTD_NAME, MACRO_NAME, parts_for
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -40,7 +40,7 @@ def cmd(args) -> int:
         write_macro(stage, design, metrics, folder=folder, step_dir=args.step_dir,
                     source=args.design)
     step_dir = os.path.normpath(os.path.join(folder, args.step_dir or "."))
-    missing = [f"{part}.step" for _, part, _ in PARTS
+    missing = [f"{part}.step" for _, part, _ in parts_for(design)
                if not os.path.isfile(os.path.join(step_dir, f"{part}.step"))]
     if missing:
         print(f"hd-cad freecad-macro: note: {', '.join(missing)} not in {step_dir} yet: "

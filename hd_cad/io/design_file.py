@@ -7,8 +7,8 @@ optional and default to the dataclass defaults. Every problem raises
 :class:`~hd_cad.errors.DesignFileError` with a one-line message naming the file, the dotted
 key and the offending value. Every size has an upper limit that no real drive reaches
 (:data:`LIMITS`), so a typo cannot start a run that takes hours or all the memory; the
-checks across tables (the tooth difference, the sector count, the cup's and the cam's
-proportions, the check's settings) run when the design loads too. ``[tooth]`` gives the
+checks across tables (the tooth difference, the sector count, the cup's, the hat's and the
+cam's proportions, the check's settings) run when the design loads too. ``[tooth]`` gives the
 tooth as the six variables (``form = "variables"``, the default) or by its arcs' radii and
 centres (``form = "centres"``, converted here by :mod:`hd_cad.model.centres`, so that a
 :class:`Design` always holds :class:`ToothVariables`). Whether the six tooth variables make a
@@ -29,6 +29,7 @@ from typing import Any, Callable, Mapping
 from hd_cad.design import (
     CONING_MODELS,
     FLANK_KINDS,
+    CONING_COMPENSATIONS,
     FLEXSPLINE_KINDS,
     K_DEFINITIONS,
     MAX_CHECK_ANGLES,
@@ -71,6 +72,7 @@ MAX_POPULATION = 10_000
 MAX_GENERATIONS = 100_000
 MAX_SWEEP_STEPS = 10_001
 MAX_HOLES = 360
+MAX_COMPENSATION_STATIONS = 101
 MIN_MESH_TOLERANCE_MM = 1.0e-3
 #: The face width may be at most this many pitch diameters, the rigid gear's outer
 #: diameter this many rigid pitch diameters.
@@ -84,7 +86,9 @@ LIMITS: dict[str, float] = {
     "optimizer.population": MAX_POPULATION, "optimizer.generations": MAX_GENERATIONS,
     "sensitivity.n_steps": MAX_SWEEP_STEPS, "rigid_gear.mounting_holes": MAX_HOLES,
     "flexspline.bolt_holes": MAX_HOLES, "check.angles": MAX_CHECK_ANGLES,
+    "flexspline.flange_bolt_holes": MAX_HOLES,
     "check.angles_3d": MAX_CHECK_ANGLES_3D, "check.sections": MAX_CHECK_SECTIONS,
+    "flexspline.compensation_stations": MAX_COMPENSATION_STATIONS,
 }
 
 # ----------------------------------------------------------------------------- schema
@@ -191,6 +195,9 @@ _SCHEMA: dict[str, _Table] = {
         h_l2_mm=("float", _NONNEG),
         K=("float", _POS),
         K_definition=("str", _one_of(*K_DEFINITIONS)),
+        # the whole tooth moved along y1 (a profile shift; the bore stays): optional
+        radial_shift_mm=("float", _between(-MAX_MODULE_MM, MAX_MODULE_MM)),
+        optional=("radial_shift_mm",),
     ),
     "objective": _table(
         ObjectiveSettings, False,
@@ -252,6 +259,18 @@ _SCHEMA: dict[str, _Table] = {
         bolt_circle_diameter_mm=("float", _NONNEG),
         bolt_holes=("int", _between(0, MAX_HOLES)),
         bolt_hole_diameter_mm=("float", _NONNEG),
+        hat_length_mm=("float", _NONNEG),
+        hat_wall_thickness_mm=("float", _NONNEG),
+        flange_diameter_mm=("float", _NONNEG),
+        flange_thickness_mm=("float", _NONNEG),
+        flange_bolt_circle_diameter_mm=("float", _NONNEG),
+        flange_bolt_holes=("int", _between(0, MAX_HOLES)),
+        flange_bolt_hole_diameter_mm=("float", _NONNEG),
+        coning_compensation=("str", _one_of(*CONING_COMPENSATIONS)),
+        compensation_stations=("int", (lambda v: v == 0 or 2 <= v <= MAX_COMPENSATION_STATIONS,
+                                         f"must be 0 (the default) or 2 to {MAX_COMPENSATION_STATIONS}")),
+        dynamic_spline_width_mm=("float", _NONNEG),   # < b - gap (pancake): see _check_across
+        spline_gap_mm=("float", _NONNEG),             # < b (pancake): see _check_across
     ),
     "check": _table(
         CheckSettings, False,
@@ -266,6 +285,10 @@ _SCHEMA: dict[str, _Table] = {
         reference_z_mm=("float", _NONNEG),
     ),
 }
+
+#: ``[dynamic_spline]``: a pancake drive's dynamic spline, the same keys as ``[rigid_gear]``
+#: (hd_cad.drive); read for every kind, used by kind = "pancake" only.
+_SCHEMA["dynamic_spline"] = _SCHEMA["rigid_gear"]
 
 #: Checks across keys of one table: (table, key, other key, predicate(value, other), rule).
 _CROSS: list[tuple[str, str, str, Callable[[Any, Any], bool], str]] = [
@@ -460,14 +483,29 @@ def _check_across(design: Design, source: str) -> None:
         raise _fail(source, "rigid_gear.outer_diameter_mm", f"must be <= "
                     f"{MAX_OUTER_DIAMETER_PER_DIAMETER:g} x the pitch diameter m z2 = "
                     f"{MAX_OUTER_DIAMETER_PER_DIAMETER * d2:g} mm", od)
+    od = design.dynamic_spline.outer_diameter_mm
+    d1 = g.module_mm * g.z_flexspline
+    if od is not None and od > MAX_OUTER_DIAMETER_PER_DIAMETER * d1:
+        raise _fail(source, "dynamic_spline.outer_diameter_mm", f"must be <= "
+                    f"{MAX_OUTER_DIAMETER_PER_DIAMETER:g} x its pitch diameter m z1 = "
+                    f"{MAX_OUTER_DIAMETER_PER_DIAMETER * d1:g} mm", od)
     try:
         design.rigid_gear.check()
         design.check.check(g)
+        from hd_cad.drive import check_pancake
+        check_pancake(design)          # the face split and [dynamic_spline] (pancake only)
         if design.flexspline.kind == "cup":
             from hd_cad.errors import NotAToothError
             from hd_cad.sections.cup import cup_dimensions
             try:
                 cup_dimensions(design)
+            except NotAToothError:       # the tooth is checked by the profile, later
+                pass
+        if design.flexspline.kind == "hat":
+            from hd_cad.errors import NotAToothError
+            from hd_cad.sections.hat import hat_dimensions
+            try:
+                hat_dimensions(design)
             except NotAToothError:       # the tooth is checked by the profile, later
                 pass
         from hd_cad.sections.cam import check_cam_fits

@@ -38,6 +38,14 @@ PARTS: tuple[tuple[str, str, tuple[float, float, float]], ...] = (
     ("RigidGear", "rigid_gear", (0.80, 0.60, 0.20)),      # bronze
     ("WaveGenerator", "wave_generator", (0.20, 0.45, 0.75)),
 )
+#: A pancake drive's fourth part, its output (hd_cad.drive).
+DYNAMIC_SPLINE = ("DynamicSpline", "dynamic_spline", (0.55, 0.35, 0.60))
+
+
+def parts_for(design: "Design") -> tuple[tuple[str, str, tuple[float, float, float]], ...]:
+    """The macro's parts for the design's kind: :data:`PARTS`, and for a pancake drive
+    :data:`DYNAMIC_SPLINE` too (every part ``hd-cad build`` makes for it)."""
+    return PARTS + ((DYNAMIC_SPLINE,) if design.flexspline.kind == "pancake" else ())
 #: The spreadsheet's name in the document.
 SHEET_NAME = "Design"
 
@@ -209,7 +217,8 @@ def macro_values(design: Design, metrics: Metrics, *, folder: str | None = None,
     }
     values["fcstd_name"] = FCSTD_NAME
     values["sheet_name"] = SHEET_NAME
-    values["parts"] = tuple((obj_name, f"{part}.step", colour) for obj_name, part, colour in PARTS)
+    values["parts"] = tuple((obj_name, f"{part}.step", colour)
+                            for obj_name, part, colour in parts_for(design))
     values.update(sheet_values(design, metrics))
     return values
 

@@ -7,8 +7,8 @@ reads it back with :func:`verify_parts` before any other work, and refuses parts
 built from another design or changed after the build.
 
 The fingerprint holds the tables that determine the solids, ``[gear]``,
-``[wave_generator]``, ``[tooth]``, ``[flexspline]`` and ``[rigid_gear]``, and the two
-``[objective]`` keys the rigid gear's conjugate points depend on; not the optimiser,
+``[wave_generator]``, ``[tooth]``, ``[flexspline]`` and ``[rigid_gear]`` (and a pancake
+drive's ``[dynamic_spline]``), and the two ``[objective]`` keys the rigid gear's conjugate points depend on; not the optimiser,
 sensitivity or check settings. Pure Python (no kernel).
 """
 
@@ -34,6 +34,8 @@ SIDECAR_VERSION = 1
 #: Design tables that fix the parts' geometry, whole.
 GEOMETRY_TABLES: tuple[str, ...] = ("gear", "wave_generator", "tooth", "flexspline",
                                     "rigid_gear")
+#: Tables that fix a pancake drive's parts besides those: its dynamic spline.
+PANCAKE_TABLES: tuple[str, ...] = ("dynamic_spline",)
 #: Keys of other tables that change the parts: the rigid gear's flanks follow the
 #: conjugate points, solved at ``samples_per_segment`` with ``cut_tolerance_mm``.
 GEOMETRY_KEYS: dict[str, tuple[str, ...]] = {
@@ -52,6 +54,8 @@ def design_values(design) -> dict[str, dict[str, Any]]:
     from hd_cad.io.design_file import design_to_toml
     parsed = tomllib.loads(design_to_toml(design))
     wanted = {t: None for t in GEOMETRY_TABLES} | GEOMETRY_KEYS
+    if design.flexspline.kind == "pancake":     # its fourth part (hd_cad.drive)
+        wanted |= {t: None for t in PANCAKE_TABLES}
     out: dict[str, dict[str, Any]] = {}
     for table, keys in wanted.items():
         obj = getattr(design, table)

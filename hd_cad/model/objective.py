@@ -75,6 +75,7 @@ class FastObjective:
         self.gear = design.gear
         self.wave = make_wave_generator(design.gear, design.wave_generator)
         self.K_definition = design.tooth.K_definition
+        self.radial_shift_mm = design.tooth.radial_shift_mm
         self.kind = design.objective.kind
         self.degree = design.objective.degree
         self.n_points = design.objective.n_points
@@ -130,7 +131,7 @@ class FastObjective:
         X = np.atleast_2d(np.asarray(X, dtype=float))
         P, n = X.shape[0], self.n
         g = derive(self.gear, X[:, 0:1], X[:, 1:2], np.radians(X[:, 2:3]), X[:, 3:4],
-                   X[:, 4:5], X[:, 5:6], self.K_definition)
+                   X[:, 4:5], X[:, 5:6], self.K_definition, self.radial_shift_mm)
         tooth_ok = np.ravel(feasible_mask(g))
         arcs = profile_arcs(g)                                     # rows: P of AB, P of CD
         R = 2 * P
@@ -235,7 +236,8 @@ class FastObjective:
         if (~tooth_ok).any():
             X_bad = X[~tooth_ok]
             g = derive(self.gear, X_bad[:, 0:1], X_bad[:, 1:2], np.radians(X_bad[:, 2:3]),
-                       X_bad[:, 3:4], X_bad[:, 4:5], X_bad[:, 5:6], self.K_definition)
+                       X_bad[:, 3:4], X_bad[:, 4:5], X_bad[:, 5:6], self.K_definition,
+                       self.radial_shift_mm)
             short = sum(np.ravel(np.maximum(-np.nan_to_num(mg, nan=-1.0), 0.0))
                         for mg in violations(g).values())
             objective[~tooth_ok] = 2.0 * PENALTY_MM + short

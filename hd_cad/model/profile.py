@@ -83,13 +83,15 @@ def half_thickness_mm(module_mm: float, K, K_definition: str = "slot/tooth"):
 
 
 def derive(gear: GearData, rho_a, rho_f, gamma_rad, h_l1, h_l2, K,
-           K_definition: str = "slot/tooth") -> ToothGeometry:
+           K_definition: str = "slot/tooth", radial_shift_mm: float = 0.0) -> ToothGeometry:
     """All derived tooth quantities (docs/model.md section 2), broadcasting over the inputs.
 
+    ``radial_shift_mm`` moves the whole tooth (not the bore) along y1.
     No validity check here: arcsine arguments are clipped to [-1, 1]. Use
     :func:`violations` (population) or :func:`tooth_geometry` (one design, raises).
     """
     m, h_a, h_f, t = gear.module_mm, gear.addendum_mm, gear.dedendum_mm, gear.wall_thickness_mm
+    y0 = t / 2.0 + radial_shift_mm if radial_shift_mm else t / 2.0     # the root land's y1
     sg, cg = np.sin(gamma_rad), np.cos(gamma_rad)
     tg = sg / cg
     x_p = half_thickness_mm(m, K, K_definition)
@@ -103,9 +105,9 @@ def derive(gear: GearData, rho_a, rho_f, gamma_rad, h_l1, h_l2, K,
     alpha_a = np.arcsin(np.clip(sin_alpha_a, -1.0, 1.0))
     alpha_f = np.arcsin(np.clip(sin_alpha_f, -1.0, 1.0))
     x_Oa = -l_a
-    y_Oa = t / 2.0 + h_f - X_a
+    y_Oa = y0 + h_f - X_a
     x_Of = math.pi * m / 2.0 + l_f
-    y_Of = h_f + t / 2.0 + X_f
+    y_Of = h_f + y0 + X_f
     l1 = rho_a * (alpha_a - gamma_rad)
     l2 = l1 + (h_l1 + h_l2) / cg
     l3 = l2 + rho_f * (alpha_f - gamma_rad)
@@ -116,7 +118,7 @@ def derive(gear: GearData, rho_a, rho_f, gamma_rad, h_l1, h_l2, K,
         X_a=X_a, X_f=X_f, l_a=l_a, l_f=l_f, sin_alpha_a=sin_alpha_a, sin_alpha_f=sin_alpha_f,
         alpha_a=alpha_a, alpha_f=alpha_f, x_Oa=x_Oa, y_Oa=y_Oa, x_Of=x_Of, y_Of=y_Of,
         l1=l1, l2=l2, l3=l3, x_A=x_A, x_D=x_D,
-        y_tip=t / 2.0 + h_f + h_a, y_pitch=t / 2.0 + h_f, y_root=t / 2.0, y_bore=-t / 2.0,
+        y_tip=y0 + h_f + h_a, y_pitch=y0 + h_f, y_root=y0, y_bore=-t / 2.0,
         half_pitch=math.pi * m / 2.0,
         r_m=gear.neutral_radius_mm, half_pitch_rad=math.pi / gear.z_flexspline,
     )
@@ -159,7 +161,7 @@ def feasible_mask(g: ToothGeometry) -> np.ndarray:
 def tooth_geometry(gear: GearData, tooth: ToothVariables) -> ToothGeometry:
     """Derived geometry of one design; raises :class:`NotAToothError` naming the condition."""
     g = derive(gear, tooth.rho_a_mm, tooth.rho_f_mm, tooth.gamma_rad, tooth.h_l1_mm,
-               tooth.h_l2_mm, tooth.K, tooth.K_definition)
+               tooth.h_l2_mm, tooth.K, tooth.K_definition, tooth.radial_shift_mm)
     for condition, margin in violations(g).items():
         if not (np.isfinite(margin) and margin > 0):
             values = (f"rho_a_mm={tooth.rho_a_mm}, rho_f_mm={tooth.rho_f_mm}, "

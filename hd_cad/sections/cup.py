@@ -94,6 +94,22 @@ def _fail(key: str, value: float, rule: str) -> DesignError:
     return DesignError(f"flexspline.{key} = {value:g}: {rule}")
 
 
+def check_wall_under_root(design: Design, key: str, wall_mm: float, r_root_mm: float,
+                          r_bore_mm: float, what: str) -> None:
+    """Raise DesignError naming ``flexspline.<key>`` unless the wall (from the bore) stays
+    :data:`MIN_LIGAMENT_MM` under the ring's root circle, lowered towards the faces by the
+    axial coning compensation."""
+    from hd_cad.sections.coning import max_lowering_mm
+    r_low = r_root_mm - max_lowering_mm(design)
+    if not wall_mm <= r_low - r_bore_mm - MIN_LIGAMENT_MM:
+        low = "" if r_low == r_root_mm else (
+            f" (the root lowered by {r_root_mm - r_low:.4g} mm at the faces by the axial "
+            "coning compensation)")
+        raise _fail(key, wall_mm, f"must be below the ring's root radius minus its bore, "
+                    f"{r_low - r_bore_mm:.6g} mm{low}, by at least {MIN_LIGAMENT_MM:g} mm "
+                    f"(the ring overhangs the {what} wall)")
+
+
 def cup_dimensions(design: Design) -> CupDimensions:
     """The cup of ``design.flexspline`` (0 values replaced by their proportional defaults,
     :meth:`~hd_cad.design.FlexsplineSpec.resolved`), checked.
@@ -118,16 +134,12 @@ def cup_dimensions(design: Design) -> CupDimensions:
     r_b = bore_radius_mm(gear)
     r_root = min_radius_mm(outer_loop(gear, tooth_geometry(gear, design.tooth)))
     w = spec.cup_wall_thickness_mm
-    if not w <= r_root - r_b - lig:
-        raise _fail("cup_wall_thickness_mm", w,
-                    f"must be below the ring's root radius minus its bore, "
-                    f"{r_root - r_b:.6g} mm, by at least {lig:g} mm (the ring overhangs "
-                    "the cup wall)")
     length = spec.cup_length_mm
     if not length > b + lig:
         raise _fail("cup_length_mm", length,
                     f"must exceed the face width gear.face_width_mm = {b:g} mm (the wall "
                     "runs from the diaphragm up to the ring)")
+    check_wall_under_root(design, "cup_wall_thickness_mm", w, r_root, r_b, "cup")
     s, h = spec.diaphragm_thickness_mm, spec.hub_thickness_mm
     if not s <= h - lig:
         raise _fail("diaphragm_thickness_mm", s,

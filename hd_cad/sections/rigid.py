@@ -92,7 +92,7 @@ def rigid_gear_section(design: Design, spec: RigidGearSpec | None = None,
     spec.check()
     # the outside, the chamfer and the holes first (cheap: the root circle needs no solve)
     blank = gear_blank(design, spec)
-    fb = flank_boundary(design, spec, points)
+    fb = swept_flank(design, spec, points)
     tl = toothed_loop(fb, spec, design.gear)
     r_out, holes = blank.outer_radius_mm, blank.mounting_holes
     outer = Loop((Arc((0.0, 0.0), r_out, 0.0, math.pi),
@@ -108,6 +108,20 @@ def rigid_gear_section(design: Design, spec: RigidGearSpec | None = None,
         tip_radius_mm=fb.tip_radius_mm, root_radius_mm=fb.root_radius_mm,
         outer_radius_mm=r_out, backlash_rad=tl.backlash_rad, boundary=fb,
         mounting_holes=holes, mounting_radius_mm=blank.mounting_radius_mm)
+
+
+def swept_flank(design: Design, spec: RigidGearSpec, points: ConjugatePoints | None = None
+                ) -> FlankBoundary:
+    """The flank boundary the rigid gear's spaces follow: the design's own
+    (:func:`hd_cad.sections.rigid_flank.flank_boundary`, ``points`` its conjugate points),
+    or, for a coning flexspline with ``coning_compensation = "rigid"``, the envelope of its
+    stations' (:func:`hd_cad.sections.rigid_envelope.envelope_boundary`)."""
+    from hd_cad.sections.coning import compensates, section_design, stations_mm
+    if compensates(design) != "rigid":
+        return flank_boundary(design, spec, points)
+    from hd_cad.sections.rigid_envelope import envelope_boundary
+    return envelope_boundary([flank_boundary(section_design(design, float(z)), spec)
+                              for z in stations_mm(design)])
 
 
 def flank_tangent_defects(rs: RigidSection) -> list[float]:
