@@ -2,13 +2,14 @@
 and the whole ``hd-cad build`` command in a fresh process.
 
     python benchmarks/bench_cad.py [--repeat N] [--cli-repeat N] [--no-peers] [--no-cli]
-                                   [--one-sector] [--out DIR]
+                                   [--no-cup] [--one-sector] [--out DIR]
 
 Times, in one run and side by side: the flexspline (20 glued sectors, the default; with
 ``--one-sector`` also the one-wire ring), the rigid gear (its 2D section timed separately),
 the wave generator cam, the dynamic spline of ``templates/designs/pancake_example.toml``
-when :mod:`hd_cad.cad.parts` has ``dynamic_spline_solid`` (its 2D section also apart), and
-the peer: py_gearworks' 200-tooth spur gear, module 0.5, the
+when :mod:`hd_cad.cad.parts` has ``dynamic_spline_solid`` (its 2D section also apart), the
+paper design's cup flexspline with the default axial coning compensation (ruled between
+station sections; its sizing apart, unless ``--no-cup``), and the peer: py_gearworks' 200-tooth spur gear, module 0.5, the
 same face width (``SpurGear(number_of_teeth=200, module=0.5, height=15).build_part()``;
 ``pip install '.[bench]'``), bd_warehouse's too if installed. Every figure is measured in
 this run: the least of ``--repeat`` runs (the machine is shared: the spread is printed).
@@ -212,6 +213,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="runs of the hd-cad build command (default 3)")
     parser.add_argument("--no-peers", action="store_true", help="skip the peers")
     parser.add_argument("--no-cli", action="store_true", help="skip hd-cad build")
+    parser.add_argument("--no-cup", action="store_true",
+                        help="skip the axially compensated cup flexspline (~7 s a build)")
     parser.add_argument("--one-sector", action="store_true",
                         help="also the one-wire flexspline (its STEP takes ~7 s to import)")
     parser.add_argument("--out", type=Path, default=None, help="keep the files in DIR")
@@ -247,6 +250,14 @@ def main(argv: list[str] | None = None) -> None:
             section = _dynamic_section(pancake)   # like the rigid gear: 2D section apart
             cases.append(_Case("dynamic_spline (pancake)",
                                lambda: _call(dynamic, pancake, section), out))
+        if not args.no_cup:      # the paper cup, coning_compensation = "axial" (the default)
+            from dataclasses import replace
+
+            from hd_cad.check.compensation import compensation
+            cup = replace(design, flexspline=replace(design.flexspline, kind="cup"))
+            compensation(cup)                  # sized once per process, apart like a section
+            cases.append(_Case("flexspline cup (axial)",
+                               lambda: parts.flexspline_solid(cup, check=False), out))
         peers = [] if args.no_peers else _peers(out, width)
         for _ in range(n):                     # the cases take turns
             for case in cases + peers:

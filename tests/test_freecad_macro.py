@@ -10,7 +10,6 @@ from __future__ import annotations
 import ast
 import json
 import math
-import os
 import shutil
 import subprocess
 import zipfile
@@ -18,6 +17,8 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+
+from freecad_run import freecad_env, freecadcmd, run_freecad
 
 from hd_cad import api
 from hd_cad.io import freecad_macro as fm
@@ -252,31 +253,6 @@ def test_build_skips_the_macro_when_the_metrics_fail(tmp_path, monkeypatch, desi
 
 # ------------------------------------------------------------------ in FreeCAD itself
 
-def _freecadcmd() -> str:
-    exe = shutil.which("freecadcmd")
-    if exe is None:
-        reason = ("freecadcmd not found: install FreeCAD, e.g. "
-                  "`apt-get install -y --no-install-recommends freecad`")
-        if os.environ.get("HD_CAD_REQUIRE_FREECAD") == "1":
-            pytest.fail(reason + " (HD_CAD_REQUIRE_FREECAD=1 requires it)")
-        pytest.skip(reason)
-    return exe
-
-
-def _freecad_env(**extra: str) -> dict[str, str]:
-    """This environment without what would point FreeCAD's own Python at ours."""
-    env = {k: v for k, v in os.environ.items()
-           if k not in {"PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV", "HD_CAD_STEP_DIR"}}
-    env.update(extra)
-    return env
-
-
-def _run_freecad(args: list[str], cwd: Path, timeout: float = 180.0,
-                 **env: str) -> subprocess.CompletedProcess:
-    return subprocess.run([_freecadcmd(), *args], cwd=cwd, env=_freecad_env(**env),
-                          capture_output=True, text=True, timeout=timeout, check=False)
-
-
 #: Runs in FreeCAD's Python: opens the document and prints what the tests check, as JSON.
 CHECK_SCRIPT = r'''
 import json, os
@@ -308,15 +284,15 @@ print("HD_CAD_JSON:" + json.dumps(out))
 def drive(tmp_path_factory):
     """``hd-cad build`` (STEP only) with its macro, the macro run headless, the document
     checked in a second FreeCAD run: (folder, macro run, check JSON)."""
-    _freecadcmd()
+    freecadcmd()
     root = tmp_path_factory.mktemp("freecad")
     folder = root / "drive"
     assert main(["build", DESIGN, "--out", str(folder), "--formats", "step"]) == 0
     assert (folder / fm.MACRO_NAME).is_file()
-    run = _run_freecad([str(folder / fm.MACRO_NAME)], cwd=root)    # not the macro's folder
+    run = run_freecad([str(folder / fm.MACRO_NAME)], cwd=root)    # not the macro's folder
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     (root / "check.py").write_text(CHECK_SCRIPT)
-    check = _run_freecad([str(root / "check.py")], cwd=root,
+    check = run_freecad([str(root / "check.py")], cwd=root,
                          HD_CAD_FCSTD=str(folder / fm.FCSTD_NAME))
     line = next((ln for ln in check.stdout.splitlines() if ln.startswith("HD_CAD_JSON:")), None)
     assert check.returncode == 0 and line, check.stdout[-3000:] + check.stderr[-3000:]
@@ -444,7 +420,7 @@ def test_freecad_macro_missing_step_names_it_and_saves_nothing(drive, tmp_path):
     folder, _, _ = drive
     for name in (fm.MACRO_NAME, "flexspline.step", "wave_generator.step"):
         (tmp_path / name).symlink_to(folder / name)
-    run = _run_freecad([str(tmp_path / fm.MACRO_NAME)], cwd=tmp_path, timeout=60)
+    run = run_freecad([str(tmp_path / fm.MACRO_NAME)], cwd=tmp_path, timeout=60)
     assert run.returncode == 1, run.stdout[-2000:]
     assert f"missing STEP file: {tmp_path / 'rigid_gear.step'}" in run.stdout
     assert "nothing saved" in run.stdout
@@ -455,7 +431,7 @@ def test_freecad_macro_missing_step_names_it_and_saves_nothing(drive, tmp_path):
 def test_freecad_macro_step_dir_from_the_environment(drive, tmp_path):
     folder, _, _ = drive
     (tmp_path / "empty").mkdir()
-    run = _run_freecad([str(folder / fm.MACRO_NAME)], cwd=tmp_path, timeout=60,
+    run = run_freecad([str(folder / fm.MACRO_NAME)], cwd=tmp_path, timeout=60,
                        HD_CAD_STEP_DIR=str(tmp_path / "empty"))
     assert run.returncode == 1
     assert "from HD_CAD_STEP_DIR" in run.stdout
@@ -467,7 +443,7 @@ def test_freecad_macro_run_from_a_string_falls_back_on_its_folder(tmp_path):
     out = tmp_path / "written"
     assert main(["freecad-macro", DESIGN, "--out", str(out)]) == 0
     code = f"exec(open({str(out / fm.MACRO_NAME)!r}).read())"
-    run = _run_freecad(["-c", code], cwd=tmp_path, timeout=60)
+    run = run_freecad(["-c", code], cwd=tmp_path, timeout=60)
     assert run.returncode == 1
     assert "the folder the macro was written to" in run.stdout
     assert str(out / "flexspline.step") in run.stdout
@@ -516,7 +492,7 @@ def test_freecad_gui_colours_the_parts_and_does_not_exit(drive, tmp_path):
         out = tmp_path / f"{key}.json"
         run = subprocess.run(
             [xvfb, "-a", shutil.which("freecad"), str(tmp_path / "driver.py")], cwd=tmp_path,
-            env=_freecad_env(HD_CAD_MACRO=str(where / fm.MACRO_NAME), HD_CAD_RESULT=str(out),
+            env=freecad_env(HD_CAD_MACRO=str(where / fm.MACRO_NAME), HD_CAD_RESULT=str(out),
                              QTWEBENGINE_CHROMIUM_FLAGS="--no-sandbox"),
             capture_output=True, text=True, timeout=300, check=False)
         assert out.is_file(), run.stdout[-2000:] + run.stderr[-2000:]

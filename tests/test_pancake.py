@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from freecad_run import freecadcmd, run_freecad
+
 from hd_cad import api
 from hd_cad.design import Design, GearData, RigidGearSpec
 from hd_cad.drive import (
@@ -478,33 +480,6 @@ def test_check_parts_reads_the_pancake_build(built, example):
 
 # ------------------------------------------------------------------ slow: in FreeCAD itself
 
-def _freecadcmd() -> str:
-    """As tests/test_freecad_macro.py: skipped without freecadcmd, a failure with
-    HD_CAD_REQUIRE_FREECAD=1."""
-    import os
-    import shutil
-
-    exe = shutil.which("freecadcmd")
-    if exe is None:
-        reason = ("freecadcmd not found: install FreeCAD, e.g. "
-                  "`apt-get install -y --no-install-recommends freecad`")
-        if os.environ.get("HD_CAD_REQUIRE_FREECAD") == "1":
-            pytest.fail(reason + " (HD_CAD_REQUIRE_FREECAD=1 requires it)")
-        pytest.skip(reason)
-    return exe
-
-
-def _run_freecad(args: list[str], cwd: Path, **extra: str):
-    import os
-    import subprocess
-
-    env = {k: v for k, v in os.environ.items()
-           if k not in {"PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV", "HD_CAD_STEP_DIR"}}
-    env.update(extra)
-    return subprocess.run([_freecadcmd(), *args], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=240.0, check=False)
-
-
 #: Runs in FreeCAD's Python: the saved document's Part objects, as JSON.
 FREECAD_CHECK = r'''
 import json, os
@@ -531,17 +506,17 @@ def test_freecad_macro_imports_every_part_of_a_pancake_drive(tmp_path):
     from hd_cad.cli.main import main
     from hd_cad.io import freecad_macro as fm
 
-    _freecadcmd()
+    freecadcmd()
     folder = tmp_path / "drive"
     assert main(["build", str(EXAMPLE), "--out", str(folder), "--formats", "step"]) == 0
     summary = json.loads((folder / "build.json").read_text())
-    run = _run_freecad([str(folder / fm.MACRO_NAME)], cwd=tmp_path)
+    run = run_freecad([str(folder / fm.MACRO_NAME)], cwd=tmp_path, timeout=240.0)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     for name, part, _ in fm.parts_for(load_design(EXAMPLE)):
         assert f"{name} <- {part}.step" in run.stdout
     (tmp_path / "check.py").write_text(FREECAD_CHECK)
-    check = _run_freecad([str(tmp_path / "check.py")], cwd=tmp_path,
-                         HD_CAD_FCSTD=str(folder / fm.FCSTD_NAME))
+    check = run_freecad([str(tmp_path / "check.py")], cwd=tmp_path, timeout=240.0,
+                        HD_CAD_FCSTD=str(folder / fm.FCSTD_NAME))
     line = next((ln for ln in check.stdout.splitlines() if ln.startswith("HD_CAD_JSON:")), None)
     assert check.returncode == 0 and line, check.stdout[-3000:] + check.stderr[-3000:]
     objects = json.loads(line[len("HD_CAD_JSON:"):])

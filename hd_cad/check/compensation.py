@@ -159,7 +159,6 @@ def ring_volume_mm3(design: Design) -> float:
     along the face (axial compensation): per gap between stations Simpson's rule on the
     exact sections' areas, exact where the flanks translate linearly in z (the area is
     then quadratic in z); the prism's area x b otherwise."""
-    from hd_cad.model.profile import tooth_geometry
     from hd_cad.sections.flexspline import ring_section
 
     def area(z: float) -> float:

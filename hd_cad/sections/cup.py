@@ -65,8 +65,14 @@ class CupDimensions:
 
     def bolt_hole_centres(self) -> np.ndarray:
         """Centres (x, y) of the bolt holes, shape (n, 2); hole 0 on +Y."""
-        a = 0.5 * math.pi + 2.0 * math.pi * np.arange(self.bolt_holes) / max(self.bolt_holes, 1)
-        return self.r_bolt_circle * np.column_stack([np.cos(a), np.sin(a)])
+        return bolt_circle_points(self.r_bolt_circle, self.bolt_holes)
+
+
+def bolt_circle_points(radius_mm: float, n: int) -> np.ndarray:
+    """``n`` points evenly on a circle about the axis, shape (n, 2); point 0 on +Y (tooth
+    0's direction)."""
+    a = 0.5 * math.pi + 2.0 * math.pi * np.arange(n) / max(n, 1)
+    return radius_mm * np.column_stack([np.cos(a), np.sin(a)])
 
 
 def min_radius_mm(loop: Loop) -> float:
@@ -92,6 +98,38 @@ def min_radius_mm(loop: Loop) -> float:
 
 def _fail(key: str, value: float, rule: str) -> DesignError:
     return DesignError(f"flexspline.{key} = {value:g}: {rule}")
+
+
+def require_positive(spec, keys: tuple[str, ...], count_key: str) -> None:
+    """Raise DesignError naming ``flexspline.<key>`` unless every length in ``keys`` is
+    > 0 (after the defaults) and the hole count ``count_key`` >= 0."""
+    for key in keys:
+        v = getattr(spec, key)
+        if not (math.isfinite(v) and v > 0.0):
+            raise _fail(key, v, "must be > 0 (0 means the default)")
+    if getattr(spec, count_key) < 0:
+        raise _fail(count_key, getattr(spec, count_key), "must be >= 0")
+
+
+def check_bolt_circle(spec, circle_key: str, hole_key: str, n: int, r_in_mm: float,
+                      r_out_mm: float, between: str, fit_between: str) -> None:
+    """Raise DesignError unless ``n`` holes of diameter ``spec.<hole_key>`` on the circle of
+    diameter ``spec.<circle_key>`` lie between the radii ``r_in_mm`` and ``r_out_mm`` and
+    apart from each other, by :data:`MIN_LIGAMENT_MM`. ``between``: the two limits as the
+    message says them; ``fit_between``: what the holes must fit between."""
+    if not n:
+        return
+    lig = MIN_LIGAMENT_MM
+    d_bc, d_bh = getattr(spec, circle_key), getattr(spec, hole_key)
+    r_bc, r_bh = 0.5 * d_bc, 0.5 * d_bh
+    if not (r_in_mm + lig <= r_bc <= r_out_mm - lig):
+        raise _fail(circle_key, d_bc, f"must lie between {between}")
+    room = min(r_bc - r_in_mm, r_out_mm - r_bc) - lig
+    if n > 1:
+        room = min(room, r_bc * math.sin(math.pi / n) - 0.5 * lig)
+    if not r_bh <= room:
+        raise _fail(hole_key, d_bh, f"the {n} holes on the {2 * r_bc:g} mm bolt circle do not "
+                    f"fit between {fit_between} and each other (at most {2 * room:.6g} mm)")
 
 
 def check_wall_under_root(design: Design, key: str, wall_mm: float, r_root_mm: float,
@@ -121,14 +159,9 @@ def cup_dimensions(design: Design) -> CupDimensions:
     """
     gear = design.gear
     spec = design.flexspline.resolved(gear)
-    for key in ("cup_length_mm", "cup_wall_thickness_mm", "diaphragm_thickness_mm",
-                "hub_diameter_mm", "hub_thickness_mm", "hub_bore_diameter_mm",
-                "bolt_circle_diameter_mm", "bolt_hole_diameter_mm"):
-        v = getattr(spec, key)
-        if not (math.isfinite(v) and v > 0.0):
-            raise _fail(key, v, "must be > 0 (0 means the default)")
-    if spec.bolt_holes < 0:
-        raise _fail("bolt_holes", spec.bolt_holes, "must be >= 0")
+    require_positive(spec, ("cup_length_mm", "cup_wall_thickness_mm", "diaphragm_thickness_mm",
+                            "hub_diameter_mm", "hub_thickness_mm", "hub_bore_diameter_mm",
+                            "bolt_circle_diameter_mm", "bolt_hole_diameter_mm"), "bolt_holes")
     lig = MIN_LIGAMENT_MM
     b = gear.face_width_mm
     r_b = bore_radius_mm(gear)
@@ -158,21 +191,12 @@ def cup_dimensions(design: Design) -> CupDimensions:
     if not r_hb <= r_h - lig:
         raise _fail("hub_bore_diameter_mm", spec.hub_bore_diameter_mm,
                     f"must be below flexspline.hub_diameter_mm = {spec.hub_diameter_mm:g}")
-    r_bc, r_bh, n = 0.5 * spec.bolt_circle_diameter_mm, 0.5 * spec.bolt_hole_diameter_mm, \
-        spec.bolt_holes
-    if n:
-        if not (r_hb + lig <= r_bc <= r_h - lig):
-            raise _fail("bolt_circle_diameter_mm", spec.bolt_circle_diameter_mm,
-                        f"must lie between flexspline.hub_bore_diameter_mm = "
-                        f"{2 * r_hb:g} and flexspline.hub_diameter_mm = {2 * r_h:g}")
-        room = min(r_bc - r_hb, r_h - r_bc) - lig
-        if n > 1:
-            room = min(room, r_bc * math.sin(math.pi / n) - 0.5 * lig)
-        if not r_bh <= room:
-            raise _fail("bolt_hole_diameter_mm", spec.bolt_hole_diameter_mm,
-                        f"the {n} holes on the {2 * r_bc:g} mm bolt circle do not fit "
-                        f"between the hub bore, the hub's outside and each other (at most "
-                        f"{2 * room:.6g} mm)")
+    n = spec.bolt_holes
+    check_bolt_circle(spec, "bolt_circle_diameter_mm", "bolt_hole_diameter_mm", n, r_hb, r_h,
+                      f"flexspline.hub_bore_diameter_mm = {2 * r_hb:g} and "
+                      f"flexspline.hub_diameter_mm = {2 * r_h:g}",
+                      "the hub bore, the hub's outside")
+    r_bc, r_bh = 0.5 * spec.bolt_circle_diameter_mm, 0.5 * spec.bolt_hole_diameter_mm
     z_d = b - length
     z_o = z_d - s
     return CupDimensions(r_bore=r_b, r_wall=r_b + w, r_root=r_root, r_hub=r_h,

@@ -38,10 +38,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from hd_cad.design import Design
-from hd_cad.errors import DesignError
 from hd_cad.model.profile import tooth_geometry
-from hd_cad.sections.cup import (MIN_LIGAMENT_MM, check_wall_under_root, min_radius_mm,
-                                 revolved_volume_mm3)
+from hd_cad.sections.cup import (MIN_LIGAMENT_MM, _fail, bolt_circle_points,
+                                 check_bolt_circle, check_wall_under_root, min_radius_mm,
+                                 require_positive, revolved_volume_mm3)
 from hd_cad.sections.flexspline import bore_radius_mm, outer_loop
 from hd_cad.sections.primitives import Arc, Line, Loop
 
@@ -64,8 +64,7 @@ class HatDimensions:
 
     def bolt_hole_centres(self) -> np.ndarray:
         """Centres (x, y) of the flange's bolt holes, shape (n, 2); hole 0 on +Y."""
-        a = 0.5 * math.pi + 2.0 * math.pi * np.arange(self.bolt_holes) / max(self.bolt_holes, 1)
-        return self.r_bolt_circle * np.column_stack([np.cos(a), np.sin(a)])
+        return bolt_circle_points(self.r_bolt_circle, self.bolt_holes)
 
 
 def max_radius_mm(loop: Loop) -> float:
@@ -86,10 +85,6 @@ def max_radius_mm(loop: Loop) -> float:
     return best
 
 
-def _fail(key: str, value: float, rule: str) -> DesignError:
-    return DesignError(f"flexspline.{key} = {value:g}: {rule}")
-
-
 def hat_dimensions(design: Design) -> HatDimensions:
     """The hat of ``design.flexspline`` (0 values replaced by their proportional defaults,
     :meth:`~hd_cad.design.FlexsplineSpec.resolved`), checked.
@@ -101,14 +96,9 @@ def hat_dimensions(design: Design) -> HatDimensions:
     """
     gear = design.gear
     spec = design.flexspline.resolved(gear)
-    for key in ("hat_length_mm", "hat_wall_thickness_mm", "flange_diameter_mm",
-                "flange_thickness_mm", "flange_bolt_circle_diameter_mm",
-                "flange_bolt_hole_diameter_mm"):
-        v = getattr(spec, key)
-        if not (math.isfinite(v) and v > 0.0):
-            raise _fail(key, v, "must be > 0 (0 means the default)")
-    if spec.flange_bolt_holes < 0:
-        raise _fail("flange_bolt_holes", spec.flange_bolt_holes, "must be >= 0")
+    require_positive(spec, ("hat_length_mm", "hat_wall_thickness_mm", "flange_diameter_mm",
+                            "flange_thickness_mm", "flange_bolt_circle_diameter_mm",
+                            "flange_bolt_hole_diameter_mm"), "flange_bolt_holes")
     lig = MIN_LIGAMENT_MM
     b = gear.face_width_mm
     r_b = bore_radius_mm(gear)
@@ -127,22 +117,13 @@ def hat_dimensions(design: Design) -> HatDimensions:
         raise _fail("flange_diameter_mm", spec.flange_diameter_mm,
                     f"must exceed the ring's tip diameter {2 * r_tip:.6g} mm by at least "
                     f"{2 * lig:g} mm (the flange reaches outward past the toothed ring)")
-    r_bc, r_bh, n = (0.5 * spec.flange_bolt_circle_diameter_mm,
-                     0.5 * spec.flange_bolt_hole_diameter_mm, spec.flange_bolt_holes)
-    r_w = r_b + w
-    if n:
-        if not (r_w + lig <= r_bc <= r_f - lig):
-            raise _fail("flange_bolt_circle_diameter_mm", spec.flange_bolt_circle_diameter_mm,
-                        f"must lie between the hat wall's outside diameter {2 * r_w:.6g} mm "
-                        f"and flexspline.flange_diameter_mm = {2 * r_f:g}")
-        room = min(r_bc - r_w, r_f - r_bc) - lig
-        if n > 1:
-            room = min(room, r_bc * math.sin(math.pi / n) - 0.5 * lig)
-        if not r_bh <= room:
-            raise _fail("flange_bolt_hole_diameter_mm", spec.flange_bolt_hole_diameter_mm,
-                        f"the {n} holes on the {2 * r_bc:g} mm bolt circle do not fit "
-                        f"between the hat wall, the flange's outside and each other (at "
-                        f"most {2 * room:.6g} mm)")
+    r_w, n = r_b + w, spec.flange_bolt_holes
+    check_bolt_circle(spec, "flange_bolt_circle_diameter_mm", "flange_bolt_hole_diameter_mm",
+                      n, r_w, r_f, f"the hat wall's outside diameter {2 * r_w:.6g} mm and "
+                      f"flexspline.flange_diameter_mm = {2 * r_f:g}",
+                      "the hat wall, the flange's outside")
+    r_bc, r_bh = (0.5 * spec.flange_bolt_circle_diameter_mm,
+                  0.5 * spec.flange_bolt_hole_diameter_mm)
     z_f = b - length
     return HatDimensions(r_bore=r_b, r_wall=r_w, r_root=r_root, r_tip=r_tip, r_flange=r_f,
                          r_bolt_circle=r_bc, r_bolt_hole=r_bh, bolt_holes=n, z_open=b,

@@ -119,8 +119,11 @@ def swept_flank(design: Design, spec: RigidGearSpec, points: ConjugatePoints | N
     from hd_cad.sections.coning import compensates, section_design, stations_mm
     if compensates(design) != "rigid":
         return flank_boundary(design, spec, points)
+    from hd_cad.check.deformation import reference_z_mm
     from hd_cad.sections.rigid_envelope import envelope_boundary
-    return envelope_boundary([flank_boundary(section_design(design, float(z)), spec)
+    z_ref = reference_z_mm(design)          # that station is the design: reuse its points
+    return envelope_boundary([flank_boundary(section_design(design, float(z)), spec,
+                                             points if abs(z - z_ref) < 1e-9 else None)
                               for z in stations_mm(design)])
 
 
