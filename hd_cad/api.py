@@ -10,6 +10,7 @@
     parts = build(design)                    # BuildResult: solids, volumes; writes nothing
     summary = export(parts, "out/parts")     # STEP, STL, DXF, parts.json, FreeCAD macro
     report = check(design)                   # CheckReport: cases, worst pose, meshes
+    pack = shop(design)                      # ShopResult: cutters, re-cuts, pins, points
     result = run(design, "out")              # all of it, with report.md
 
 Importing this module loads no CAD kernel: :func:`build`, :func:`export` and :func:`check`
@@ -28,7 +29,7 @@ from hd_cad.optimize.sensitivity import SensitivityResult, sensitivity
 from hd_cad.pipeline import RunResult, run
 
 __all__ = ["load_design", "default_design", "profile", "conjugate", "metrics", "optimize",
-           "optimized_design", "sensitivity", "build", "export", "check", "run",
+           "optimized_design", "sensitivity", "build", "export", "check", "shop", "run",
            "branch_arrays", "Design", "ToothGeometry", "ConjugatePoints", "Metrics",
            "OptimizationResult", "SensitivityResult", "RunResult"]
 
@@ -91,3 +92,13 @@ def check(design: Design, **options):
     the cases, the verdict, the worst pose and the meshes. Writes nothing."""
     from hd_cad.check.run import check as run_check
     return run_check(design, **options)
+
+
+def shop(design: Design, *, points=None, log=None):
+    """The shop pack of ``design`` (:class:`hd_cad.shop.run.ShopResult`): for every gear the
+    shop makes (flexspline, circular spline and a pancake drive's dynamic spline) its cutter
+    (hob rack or shaper cutter), the gear cut back with it against the design, the
+    dimension over or between pins and the inspection points. Writes nothing
+    (:func:`hd_cad.shop.write.write_shop` does)."""
+    from hd_cad.shop.run import shop as run_shop
+    return run_shop(design, points=points, log=log)

@@ -376,6 +376,44 @@ class CheckSettings:
                              f"[0, {gear.face_width_mm}]")
 
 
+#: The accuracy classes of ISO 1328-1:2013 (flank tolerance classes 1 to 11).
+ACCURACY_GRADES = range(1, 12)
+
+
+@dataclass(frozen=True)
+class ShopSpec:
+    """The shop pack (a ``[shop]`` design table, ``hd-cad shop``; :mod:`hd_cad.shop`).
+
+    ``cutter_teeth``: teeth z_c of the shaper cutter of the circular spline (0: the default
+    of :func:`hd_cad.shop.shaper.default_cutter_teeth`), ``dynamic_spline_cutter_teeth``
+    the same for a pancake drive's dynamic spline; ``*_pin_diameter_mm``: the pin (ball)
+    diameter of each gear's dimension over or between pins (0: the diameter that touches
+    the flanks near the pitch circle); ``accuracy_grade``: the ISO 1328-1 flank tolerance
+    class the drawings state (1 to 11); ``inspection_points``: points per flank in the
+    inspection CSV files, evenly along the working flank; ``inspection_every_tooth``:
+    every tooth in those files (else tooth 0, with the index angle of each tooth)."""
+
+    cutter_teeth: int = 0
+    dynamic_spline_cutter_teeth: int = 0
+    flexspline_pin_diameter_mm: float = 0.0
+    rigid_gear_pin_diameter_mm: float = 0.0
+    dynamic_spline_pin_diameter_mm: float = 0.0
+    accuracy_grade: int = 6
+    inspection_points: int = 41
+    inspection_every_tooth: bool = False
+
+    def cutter_teeth_for(self, part: str) -> tuple[str, int]:
+        """(design key, value) of the shaper cutter's teeth for an internal gear part."""
+        if part == "dynamic_spline":
+            return "shop.dynamic_spline_cutter_teeth", self.dynamic_spline_cutter_teeth
+        return "shop.cutter_teeth", self.cutter_teeth
+
+    def pin_for(self, part: str) -> tuple[str, float]:
+        """(design key, value) of the pin diameter (mm; 0: the default) of ``part``."""
+        name = f"{part}_pin_diameter_mm"
+        return f"shop.{name}", getattr(self, name)
+
+
 @dataclass(frozen=True)
 class Design:
     """A complete design: what one TOML file holds."""
@@ -392,6 +430,8 @@ class Design:
     #: The dynamic spline of a pancake drive (``[dynamic_spline]``): an internal gear of z1
     #: teeth beside the circular spline, turning with the flexspline (hd_cad.drive).
     dynamic_spline: RigidGearSpec = field(default_factory=RigidGearSpec)
+    #: The shop pack's choices (``[shop]``): cutters, pins, grade, inspection points.
+    shop: ShopSpec = field(default_factory=ShopSpec)
 
     def with_tooth(self, tooth: ToothVariables) -> "Design":
         return replace(self, tooth=tooth)

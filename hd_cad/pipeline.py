@@ -22,16 +22,18 @@ from hd_cad.errors import HdCadError
 #: What each step does, for progress lines and error messages.
 RUN_STEPS = ("the conjugate profile of the design's tooth", "optimising",
              "the sensitivity study at the optimum", "building the parts of the optimum",
-             "the interference check of the STEP files just written")
+             "the interference check of the STEP files just written",
+             "the shop pack of the optimum (cutters, re-cut, pins, inspection, drawings)")
 #: The folder each step writes in the output folder.
-RUN_FOLDERS = ("design/", "optimum/", "sensitivity/", "parts/", "check/")
+RUN_FOLDERS = ("design/", "optimum/", "sensitivity/", "parts/", "check/", "shop/")
 
 
 @dataclass(frozen=True)
 class RunResult:
     """Everything :func:`run` computed: the input design's points and metrics, the
     optimisation, the optimum design with its points and metrics, the sensitivity study,
-    the optimum's parts and build summary, and the check's report."""
+    the optimum's parts and build summary, the check's report and the optimum's shop
+    pack."""
 
     design: Design = field(repr=False)
     points: Any = field(repr=False)
@@ -44,6 +46,7 @@ class RunResult:
     build: Any = field(repr=False)
     build_summary: dict = field(repr=False)
     check: Any = field(repr=False)
+    shop: Any = field(repr=False)
 
     @property
     def passed(self) -> bool:
@@ -116,6 +119,9 @@ def _run(design, stage, out_label, method, seed, workers, dask_address, progress
     from hd_cad.optimize.optimizers import optimize
     from hd_cad.optimize.sensitivity import sensitivity
     from hd_cad.report.run_report import run_report
+    from hd_cad.shop.run import shop
+    from hd_cad.shop.write import summary_line as shop_summary_line
+    from hd_cad.shop.write import write_shop
     from hd_cad.report.writers import (write_design_outputs, write_json_summary,
                                        write_optimum_outputs, write_sensitivity_outputs)
 
@@ -144,8 +150,12 @@ def _run(design, stage, out_label, method, seed, workers, dask_address, progress
         report = check(best, parts_dir=stage.root / "parts",
                        parts_label="STEP files in parts/", log=log, progress=progress)
         write_check(stage.sub("check/"), best, report)
+    with steps.step():
+        pack = shop(best, points=best_points, log=log)
+        write_shop(stage.sub("shop/"), pack, design_label="optimum/optimum.toml")
     stage.write_text("report.md", run_report(design, points, m, result, best, best_points,
-                                             best_m, sens, summary, summary_line(report)))
+                                             best_m, sens, summary, summary_line(report),
+                                             shop_summary_line(pack)))
     return RunResult(design=design, points=points, metrics=m, optimum=result, best=best,
                      best_points=best_points, best_metrics=best_m, sensitivity=sens,
-                     build=built, build_summary=summary, check=report)
+                     build=built, build_summary=summary, check=report, shop=pack)

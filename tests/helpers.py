@@ -1,4 +1,5 @@
-"""Shared helpers for the profile / wave / kinematics / conjugate tests.
+"""Shared helpers for the profile / wave / kinematics / conjugate tests, and the shop tests'
+designs and gears (built once per session).
 
 Nothing here re-implements the model: these are small utilities (sampling the flank at an
 arbitrary arc length s through :func:`hd_cad.model.profile.sample_segment`, central differences,
@@ -8,8 +9,11 @@ numerical computations.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import replace
+from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
@@ -65,4 +69,32 @@ def wrap_angle(a):
 
 DEG = math.pi / 180.0
 __all__ = ["SEGMENTS", "PAPER_GEAR", "PAPER_TOOTH", "OTHER_TEETH", "ALL_TEETH", "tooth_id",
-           "segment_bounds", "flank_at_s", "central_diff", "design_with", "wrap_angle", "DEG"]
+           "segment_bounds", "flank_at_s", "central_diff", "design_with", "wrap_angle", "DEG",
+           "case_design", "shop_case"]
+
+
+#: The golden data; its first GA optimum (seed 1) is the shop tests' "ga" case.
+GOLDEN_PATH = Path(__file__).parent / "golden" / "paper.json"
+
+
+@lru_cache(maxsize=None)
+def case_design(case: str) -> Design:
+    """A shop test case's design: "paper" (the built-in design), "ga" (the paper design with
+    the seed-1 GA optimum's tooth) or "pancake" (templates/designs/pancake_example.toml)."""
+    from hd_cad.io.design_file import load_default_design, load_design
+    from hd_cad.io.templates import templates_dir
+    if case == "pancake":
+        return load_design(templates_dir() / "designs" / "pancake_example.toml")
+    d = load_default_design()
+    if case == "ga":
+        x = json.loads(GOLDEN_PATH.read_text())["ga_optima"][0]["x"]
+        d = d.with_tooth(replace(d.tooth, **x))
+    return d
+
+
+@lru_cache(maxsize=None)
+def shop_case(case: str) -> tuple:
+    """The gears the shop makes for :func:`case_design` (hd_cad.shop.gears.shop_gears),
+    built once per test session: (flexspline, circular spline[, dynamic spline])."""
+    from hd_cad.shop.gears import shop_gears
+    return shop_gears(case_design(case))

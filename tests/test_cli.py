@@ -93,7 +93,9 @@ def test_run_writes_report(tmp_path, small_design_file):
                  "sensitivity/sensitivity.csv", "sensitivity/tolerance_table.csv",
                  "parts/flexspline.step", "parts/rigid_gear.step", "parts/wave_generator.step",
                  "parts/assembly.step", "parts/profiles.dxf", "parts/build.json",
-                 "check/check.json", "check/junit.xml", "check/check_angles.png"):
+                 "check/check.json", "check/junit.xml", "check/check_angles.png",
+                 "shop/shop.json", "shop/pins.csv", "shop/flexspline/hob_rack.dxf",
+                 "shop/rigid_gear/shaper_cutter.dxf", "shop/rigid_gear/drawing.pdf"):
         assert name in files
     report = (out / "report.md").read_text()
     design_T = json.loads((out / "design" / "metrics.json").read_text())["T"]
@@ -102,6 +104,7 @@ def test_run_writes_report(tmp_path, small_design_file):
     assert check["parts"] == "STEP files in parts/" and check["passed"] is True
     assert "## 5. Interference check of the parts" in report
     assert "interference check PASS" in report
+    assert "## 6. Shop pack" in report and "re-cut within" in report
 
 
 @pytest.mark.parametrize("argv_tail, message", [

@@ -316,7 +316,7 @@ def test_run_keeps_the_steps_that_finished(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     line = [x for x in err.splitlines() if "error:" in x]
     assert len(line) == 1
-    assert "step 4/5 (building the parts of the optimum) failed" in line[0]
+    assert "step 4/6 (building the parts of the optimum) failed" in line[0]
     assert f"the results of steps 1-3 are kept in {out}: design/, optimum/, sensitivity/" \
         in line[0]
     kept = sorted(p.name for p in out.iterdir())

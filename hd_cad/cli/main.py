@@ -19,7 +19,7 @@ from hd_cad import __version__
 from hd_cad.io.design_file import MAX_GENERATIONS, MAX_POPULATION
 from hd_cad.design import METHODS
 from hd_cad.errors import EXIT_INTERFERENCE, EXIT_OK, HdCadError
-from hd_cad.cli import build_cmd, check_cmd, freecad_cmd
+from hd_cad.cli import build_cmd, check_cmd, freecad_cmd, shop_cmd
 from hd_cad.cli.argtypes import int_at_least, number_above, workers_count
 from hd_cad.cli.failures import run_guarded
 
@@ -84,8 +84,11 @@ def build_parser() -> argparse.ArgumentParser:
                                      "(exit 1 on interference)")
     _add_design(p)
     check_cmd.add_args(p)
+    p = sub.add_parser("shop", help="the shop pack: hob rack and shaper cutters, the gears "
+                                    "cut back with them, inspection points, pins, drawings")
+    _add_design(p)
     p = sub.add_parser("run", help="the main job: evaluate, optimise, sensitivity, build, "
-                                   "check, report")
+                                   "check, shop pack, report")
     _add_design(p, optional=True)
     _add_optimizer(p)
     return parser
@@ -212,7 +215,7 @@ def _progress(args) -> bool:
 
 COMMANDS = {"conjugate": cmd_conjugate, "optimize": cmd_optimize,
             "sensitivity": cmd_sensitivity, "build": cmd_build, "check": check_cmd.cmd_check,
-            "run": cmd_run, "freecad-macro": freecad_cmd.cmd}
+            "shop": shop_cmd.cmd_shop, "run": cmd_run, "freecad-macro": freecad_cmd.cmd}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

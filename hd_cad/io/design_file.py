@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from hd_cad.design import (
+    ACCURACY_GRADES,
     CONING_MODELS,
     FLANK_KINDS,
     CONING_COMPENSATIONS,
@@ -47,6 +48,7 @@ from hd_cad.design import (
     OptimizerSettings,
     RigidGearSpec,
     SensitivitySettings,
+    ShopSpec,
     ToothVariables,
     WaveGeneratorSpec,
 )
@@ -289,6 +291,19 @@ _SCHEMA: dict[str, _Table] = {
 #: ``[dynamic_spline]``: a pancake drive's dynamic spline, the same keys as ``[rigid_gear]``
 #: (hd_cad.drive); read for every kind, used by kind = "pancake" only.
 _SCHEMA["dynamic_spline"] = _SCHEMA["rigid_gear"]
+
+#: ``[shop]``: the shop pack's choices (hd_cad.shop)
+_SCHEMA["shop"] = _table(
+    ShopSpec, False,
+    cutter_teeth=("int", _ge(0)),                  # 0: the default; < z2: hd_cad.shop.shaper
+    dynamic_spline_cutter_teeth=("int", _ge(0)),
+    flexspline_pin_diameter_mm=("float", _NONNEG),   # 0: touching near the pitch circle
+    rigid_gear_pin_diameter_mm=("float", _NONNEG),
+    dynamic_spline_pin_diameter_mm=("float", _NONNEG),
+    accuracy_grade=("int", _between(ACCURACY_GRADES.start, ACCURACY_GRADES.stop - 1)),
+    inspection_points=("int", _between(2, MAX_SAMPLES)),
+    inspection_every_tooth=("bool", None),
+)
 
 #: Checks across keys of one table: (table, key, other key, predicate(value, other), rule).
 _CROSS: list[tuple[str, str, str, Callable[[Any, Any], bool], str]] = [

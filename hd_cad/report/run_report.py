@@ -150,9 +150,10 @@ def optimum_markdown(r: OptimizationResult) -> str:
 def run_report(design: Design, paper_points: ConjugatePoints, paper_metrics: Metrics,
                result: OptimizationResult, optimum_design: Design, optimum_points: ConjugatePoints,
                optimum_metrics: Metrics, sens: SensitivityResult,
-               build: dict | None = None, check: str | None = None) -> str:
+               build: dict | None = None, check: str | None = None,
+               shop: str | None = None) -> str:
     """The whole report of ``hd-cad run`` (``build``: the summary of ``hd-cad build``;
-    ``check``: the interference check's summary line)."""
+    ``check``: the interference check's summary line; ``shop``: the shop pack's)."""
     g, w = design.gear, design.wave_generator
     if paper_metrics.T is None:
         paper_note = (f"The paper reports T = {PAPER_T_MM:g} mm and T_ave of order "
@@ -190,6 +191,10 @@ def run_report(design: Design, paper_points: ConjugatePoints, paper_metrics: Met
                                     check + ".", "",
                                     "Files in `check/`: `check.json`, `junit.xml`, "
                                     "`check_angles.png`, `check_worst_pose.png`.", ""]),
+        *([] if shop is None else ["## 6. Shop pack", "", shop + ".", "",
+                                   "Files in `shop/`: `shop.json`, `pins.csv` and per gear "
+                                   "the cutter (DXF, CSV), `recut.json`, `recut.png`, "
+                                   "`inspection.csv`, `drawing.svg`, `drawing.pdf`.", ""]),
     ])
 
 
