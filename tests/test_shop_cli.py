@@ -206,3 +206,18 @@ def test_pancake_shop_covers_the_dynamic_spline(tmp_path):
     assert dyn["recut"]["worst_working_deviation_mm"] <= 1e-3
     for name in GEAR_FILES + ("shaper_cutter.dxf", "shaper_cutter.csv"):
         assert (out / "dynamic_spline" / name).stat().st_size > 0
+
+
+def test_a_pin_that_touches_off_the_working_flank_is_warned():
+    """The circular spline takes pins up to about 2.1 mm, but above about 1.6 mm they
+    touch its tip-path piece, below the working flank: hd-cad shop says so."""
+    from helpers import shop_case
+    from hd_cad.shop.pins import pin_dimension
+    from hd_cad.shop.run import pin_warning
+    rigid = shop_case("paper")[1]
+    key = "shop.rigid_gear_pin_diameter_mm"
+    assert pin_warning(rigid, pin_dimension(rigid), key) is None
+    pins = pin_dimension(rigid, 1.8)
+    assert pins.contact_radius_mm < rigid.working_radii_mm[0]
+    text = pin_warning(rigid, pins, key)
+    assert f"{key} = 1.8" in text and f"r = {pins.contact_radius_mm:.4f} mm" in text

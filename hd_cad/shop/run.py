@@ -62,6 +62,18 @@ def _no_log(text: str) -> None:
     pass
 
 
+def pin_warning(gear: ShopGear, pins, key: str) -> str | None:
+    """A warning when the pin touches the flank outside the gear's working flank (a
+    reading there says little about the flank that carries load), else None."""
+    lo, hi = gear.working_radii_mm
+    r = pins.contact_radius_mm
+    if lo <= r <= hi:
+        return None
+    return (f"hd-cad shop: warning: {key} = {pins.pin_diameter_mm:g}: the pin touches the "
+            f"{gear.label}'s flank at r = {r:.4f} mm, outside its working flank "
+            f"r = {lo:.4f} to {hi:.4f} mm")
+
+
 def shop(design: Design, *, points=None, log: Callable[[str], None] | None = None
          ) -> ShopResult:
     """The shop pack of ``design`` (``points``: its conjugate points, if solved).
@@ -86,6 +98,9 @@ def shop(design: Design, *, points=None, log: Callable[[str], None] | None = Non
     for g in gears:
         key, pin = spec.pin_for(g.name)
         pins[g.name] = pin_dimension(g, pin or None, key=key)
+        warning = pin_warning(g, pins[g.name], key)
+        if warning:
+            log(warning)
         if g.internal:
             key, z_c = spec.cutter_teeth_for(g.name)
             z_c = z_c or default_cutter_teeth(g)
