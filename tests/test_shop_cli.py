@@ -1,5 +1,7 @@
 """``hd-cad shop`` through main([...]): the files, read back by other readers (ezdxf, csv,
-json), the exit codes and the bad input that writes nothing."""
+json), the exit codes and the bad input that writes nothing. A whole shop pack takes 10 to
+15 s, so the tests that write one are marked slow (``.ci/run`` runs them); the bad-input
+tests, which stop before any cutter is made, run by default."""
 
 from __future__ import annotations
 
@@ -38,6 +40,7 @@ def paper_shop(tmp_path_factory):
     return rc, out
 
 
+@pytest.mark.slow
 def test_shop_writes_every_file(paper_shop):
     rc, out = paper_shop
     assert rc == 0
@@ -63,6 +66,7 @@ def test_shop_writes_every_file(paper_shop):
     assert 100 in safe and max(safe) < 202
 
 
+@pytest.mark.slow
 def test_pins_csv_matches_shop_json(paper_shop):
     _, out = paper_shop
     header, rows = _csv(out / "pins.csv")
@@ -80,6 +84,7 @@ def test_pins_csv_matches_shop_json(paper_shop):
             abs=1e-9)
 
 
+@pytest.mark.slow
 def test_cutter_dxf_reads_back_with_ezdxf(paper_shop):
     """The DXF files, read by ezdxf: millimetres, the cutter's entities, and the rack's
     profile spans one pitch pi m; the shaper cutter's outline lies between its root and
@@ -112,6 +117,7 @@ def test_cutter_dxf_reads_back_with_ezdxf(paper_shop):
     assert max(radii) <= tool["tip_radius_mm"] + 1e-3     # control points stand off a little
 
 
+@pytest.mark.slow
 def test_inspection_csv_points_lie_on_the_flank_and_normals_are_unit(paper_shop):
     """Read back with csv: every point on the design flank (independent: the exact
     distance to the section's own primitives) and every normal of unit length."""

@@ -338,9 +338,9 @@ def _corners(g) -> np.ndarray:
     return np.vstack([out, out * np.array([-1.0, 1.0])])
 
 
-@pytest.mark.parametrize("label", ["paper flexspline"] + [
-    pytest.param(g, marks=pytest.mark.slow) for g in
-    ("paper circular spline", "GA circular spline", "pancake dynamic spline")])
+@pytest.mark.slow
+@pytest.mark.parametrize("label", ["paper flexspline", "paper circular spline",
+                                   "GA circular spline", "pancake dynamic spline"])
 def test_accepted_pin_range_against_brute_force(gears, label):
     """Where pin_dimension stops accepting larger pins, the brute-force pin starts resting
     on a corner (the tip corner or a corner between flank pieces); where it stops accepting
