@@ -162,11 +162,19 @@ def sample_chain(items: tuple[Primitive, ...], n_per_item: int) -> FlankPoints:
     return FlankPoints(np.vstack(xs), np.vstack(ts), np.concatenate(ks), np.concatenate(us))
 
 
-def outward_normals(gear: ShopGear, fp: FlankPoints) -> np.ndarray:
-    """Unit normals of right-flank points pointing out of the material into the space."""
+def space_normals(gear: ShopGear, tangent: np.ndarray) -> np.ndarray:
+    """Unit normals (..., 2) out of the material into the space, from the right flank's
+    unit travel tangents (..., 2)."""
     # flexspline: travelling root -> tip with the tooth on the left, the space on the right;
     # internal gear: travelling tip -> root with the space (towards the axis side) on the left
-    return fp.normal(1.0 if gear.internal else -1.0)
+    t = np.asarray(tangent, float)
+    sign = 1.0 if gear.internal else -1.0
+    return sign * np.stack([-t[..., 1], t[..., 0]], axis=-1)
+
+
+def outward_normals(gear: ShopGear, fp: FlankPoints) -> np.ndarray:
+    """Unit normals of right-flank points pointing out of the material into the space."""
+    return space_normals(gear, fp.tangent)
 
 
 def flexspline_gear(design: Design, points=None) -> ShopGear:

@@ -32,7 +32,7 @@ from hd_cad.sections.biarc import fit_bspline
 from hd_cad.sections.primitives import Arc, BSpline, Line, Primitive
 from hd_cad.shop.gears import ShopGear, point_tangent
 from hd_cad.shop.gears import rotate as _rot
-from hd_cad.shop.recut import Recut, make_recut, signed_deviation_mm
+from hd_cad.shop.recut import Recut, make_recut, polar_from_axis_rad, signed_deviation_mm
 
 #: Default clearance (in modules) between the rack's root line and the flexspline's tip circle.
 CLEARANCE_MODULES = 0.25
@@ -530,16 +530,11 @@ def _generated(gear: ShopGear, rack: HobRack, n: int, *, tip_only: bool = False,
     return g[ok]
 
 
-def _polar(xy: np.ndarray) -> np.ndarray:
-    a = np.arctan2(xy[:, 1], xy[:, 0]) - 0.5 * math.pi
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
 def _deepest_angle(curve: np.ndarray, r: np.ndarray) -> np.ndarray:
     """For radii ``r`` (m,), the largest polar angle from +Y (towards the tooth's centre
     line: the deepest cut) where the polyline ``curve`` (k, 2) crosses that radius; -inf
     where it does not."""
-    rc, ac = np.hypot(*curve.T), _polar(curve)
+    rc, ac = np.hypot(*curve.T), polar_from_axis_rad(curve, 0.5 * math.pi)
     r0, r1, a0, a1 = rc[:-1], rc[1:], ac[:-1], ac[1:]
     lo_all, hi_all = np.minimum(r0, r1), np.maximum(r0, r1)
     out = np.full(r.size, -np.inf)
@@ -565,7 +560,7 @@ def _trim(xy: np.ndarray, others: list[np.ndarray]) -> np.ndarray:
     (a larger polar angle from +Y on the right flank's side)."""
     if not len(xy):
         return xy
-    r, a = np.hypot(*xy.T), _polar(xy)
+    r, a = np.hypot(*xy.T), polar_from_axis_rad(xy, 0.5 * math.pi)
     keep = np.ones(len(xy), bool)
     for o in others:
         if len(o) >= 2:

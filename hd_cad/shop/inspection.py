@@ -18,7 +18,7 @@ from scipy.optimize import brentq
 
 from hd_cad.errors import DesignError
 from hd_cad.sections.primitives import Arc, BSpline, Line, Primitive
-from hd_cad.shop.gears import ShopGear
+from hd_cad.shop.gears import ShopGear, space_normals
 
 #: Gauss-Legendre nodes per knot span (B-spline arc length).
 GAUSS_NODES = 24
@@ -200,8 +200,7 @@ def flank_points(gear: ShopGear, n_per_flank: int = 41, every_tooth: bool = Fals
         m = k == i
         if m.any():
             xy[m], tan[m] = q.at(s[m] - ends[i])
-    sign = 1.0 if gear.internal else -1.0          # see gears.outward_normals
-    nrm = sign * np.column_stack([-tan[:, 1], tan[:, 0]])
+    nrm = space_normals(gear, tan)
     lo, hi = gear.working_radii_mm
     # left flank: mirror x -> -x (points and normals)
     mir = np.array([-1.0, 1.0])

@@ -25,7 +25,7 @@ from scipy.optimize import brentq
 from hd_cad.errors import DesignError
 from hd_cad.sections.biarc import distance_to, end_tangent, start_tangent
 from hd_cad.sections.primitives import Arc, Line, Primitive
-from hd_cad.shop.gears import ShopGear, point_tangent
+from hd_cad.shop.gears import ShopGear, point_tangent, space_normals
 
 #: The default pin diameter is rounded to this step (mm).
 PIN_ROUNDING_MM = 1.0e-3
@@ -196,12 +196,6 @@ def flank_point_at_radius(gear: ShopGear, radius_mm: float
     raise ValueError(f"the {gear.label}'s flank does not reach r = {radius_mm} mm")
 
 
-def _into_space(gear: ShopGear, tangent: np.ndarray) -> np.ndarray:
-    """Unit normal into the space of the right flank from its travel tangent."""
-    s = 1.0 if gear.internal else -1.0
-    return s * np.array([-tangent[1], tangent[0]])
-
-
 def reference_radius_mm(gear: ShopGear) -> float:
     """The circle the tooth thickness is stated on (mm): the pitch circle when it cuts the
     flank (root wall excluded) strictly between its ends; otherwise the middle of the
@@ -241,7 +235,7 @@ def pitch_pin_diameter_mm(gear: ShopGear, radius_mm: float | None = None) -> flo
     space centre line."""
     r = reference_radius_mm(gear) if radius_mm is None else float(radius_mm)
     f, t, _, _ = flank_point_at_radius(gear, r)
-    n, e = _into_space(gear, t), _axis(gear)
+    n, e = space_normals(gear, t), _axis(gear)
     # F + t n = lambda e  ->  cross(F, e) + t cross(n, e) = 0
     cr = n[0] * e[1] - n[1] * e[0]
     return float(-2.0 * (f[0] * e[1] - f[1] * e[0]) / cr)

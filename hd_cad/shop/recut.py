@@ -39,8 +39,9 @@ class Recut:
                 if w.any() else None}
 
 
-def _polar_from_axis(xy: np.ndarray, axis_rad: float) -> np.ndarray:
-    """Polar angle of points measured from the direction ``axis_rad`` (counter-clockwise)."""
+def polar_from_axis_rad(xy: np.ndarray, axis_rad: float) -> np.ndarray:
+    """Polar angle (rad, in [-pi, pi)) of points (n, 2) measured from the direction
+    ``axis_rad`` (counter-clockwise)."""
     a = np.arctan2(xy[:, 1], xy[:, 0]) - axis_rad
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 
@@ -57,9 +58,9 @@ def signed_deviation_mm(gear: ShopGear, xy_mm: np.ndarray, n_dense: int = 4001) 
     fp = sample_chain(gear.right_flank, n_dense)
     r_f = np.hypot(*fp.xy.T)
     order = np.argsort(r_f)
-    a_f = _polar_from_axis(fp.xy, np.pi / 2.0)[order]
+    a_f = polar_from_axis_rad(fp.xy, np.pi / 2.0)[order]
     r = np.hypot(*xy.T)
-    a = _polar_from_axis(xy, np.pi / 2.0)
+    a = polar_from_axis_rad(xy, np.pi / 2.0)
     a_at_r = np.interp(r, r_f[order], a_f)
     # the right flank lies at x > 0 (negative angle from +Y); the flexspline's tooth 0 is
     # on the axis side of it, an internal gear's rim on the far side

@@ -615,8 +615,8 @@ def cutter_check(gear: ShopGear, cutter: ShaperCutter, *,
         tip = max(tip, tip_scan(c2, np.linspace(p0 - dpsi, p0 + dpsi, 41)),
                   key=lambda t: t.depth_mm)
     # --- trimming on retraction
-    kap0 = (gear.tip_radius_mm ** 2 - a * a - rho_t ** 2) / (2.0 * a * rho_t)
-    phi0 = math.pi if kap0 <= -1.0 else math.acos(min(kap0, 1.0)) + 2 * math.pi / z_c
+    # kappa: the cosine of the cutter angle where its tip circle meets the gear's tip circle
+    phi0 = math.pi if kappa <= -1.0 else math.acos(min(kappa, 1.0)) + 2 * math.pi / z_c
     ks = [k for k in range(-(z_c // 2), z_c - z_c // 2)
           if abs(k * 2 * math.pi / z_c) <= phi0 + 2 * math.pi / z_c]
     n_psi = n_trim_positions
